@@ -1,0 +1,56 @@
+# Front door of tapcolumn. `make run` and `make test` install what they need (apt liggghts,
+# a .venv with pinned requirements), idempotently, then do their job.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+CONFIG ?= config.yaml
+CORES ?= 2
+STAMP := $(VENV)/.installed
+
+.PHONY: run test test-quick figures lint format bench engine venv clean-results report
+
+$(STAMP): requirements.txt pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --disable-pip-version-check -r requirements.txt
+	$(BIN)/pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	touch $(STAMP)
+
+venv: $(STAMP)
+
+# LIGGGHTS 3.8.0 from Debian; apt runs only when the binary is missing.
+engine:
+	@command -v liggghts >/dev/null || { \
+	  echo "installing Debian package liggghts"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq liggghts >/dev/null; }
+
+run: venv engine
+	$(BIN)/snakemake --profile workflow/profiles/default --configfile $(CONFIG) --cores $(CORES)
+
+report: venv
+	$(BIN)/snakemake --profile workflow/profiles/default --configfile $(CONFIG) --report results/report.zip
+
+figures: venv
+	$(BIN)/snakemake --profile workflow/profiles/default --configfile $(CONFIG) --cores $(CORES) figures
+
+test: venv engine
+	$(BIN)/python -m pytest tests
+
+test-quick: venv
+	$(BIN)/python -m pytest tests -m "not engine and not workflow and not slurm and not lammps and not slow"
+
+lint: venv
+	$(BIN)/ruff check analysis tapcolumn tests benchmarks workflow/scripts
+	$(BIN)/ruff format --check analysis tapcolumn tests benchmarks workflow/scripts
+	$(BIN)/snakefmt --check Snakefile workflow/rules
+
+format: venv
+	$(BIN)/ruff format analysis tapcolumn tests benchmarks workflow/scripts
+	$(BIN)/ruff check --fix analysis tapcolumn tests benchmarks workflow/scripts
+	$(BIN)/snakefmt Snakefile workflow/rules
+
+bench: venv engine
+	$(BIN)/python benchmarks/engine_speed.py
+
+clean-results:
+	rm -rf results .snakemake

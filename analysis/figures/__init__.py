@@ -1,0 +1,1 @@
+"""Figures: each module draws one figure from tidy tables (never runs an engine)."""

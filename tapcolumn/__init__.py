@@ -1,0 +1,1 @@
+"""tapcolumn orchestration: config, deck rendering, engine runs, command line."""

@@ -1,0 +1,1 @@
+"""Engine-side subcommands of `tapcolumn` (render, tap); importing this registers them."""

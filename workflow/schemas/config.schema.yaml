@@ -1,0 +1,230 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: tapcolumn configuration
+description: >
+  One source of truth for a tapping study. Reduced units throughout: disk diameter sigma = 1,
+  gravity g = 1, time in sqrt(sigma/g), velocity in sqrt(sigma g). Validated by Snakemake's
+  validate() and by `tapcolumn check-config FILE` from this same file.
+type: object
+additionalProperties: false
+properties:
+  run:
+    description: Name of the run; outputs go to results/<run>/.
+    type: string
+    pattern: "^[A-Za-z0-9_.-]+$"
+    default: default
+  engine:
+    description: DEM engine that runs the decks.
+    type: string
+    enum: [liggghts, lammps]
+    default: liggghts
+  preset:
+    description: Name of the accuracy preset (a key of `presets`) used by every scene.
+    type: string
+    default: fast
+  material:
+    description: Disk material shared by all scenes unless a scene overrides it.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      restitution:
+        description: Normal coefficient of restitution e of disk-disk and disk-wall impacts (paper 0.058), 0 < e <= 1.
+        type: number
+        exclusiveMinimum: 0
+        maximum: 1
+        default: 0.058
+      poisson_ratio:
+        description: Poisson ratio of the Hertz contact, 0 <= nu < 0.5.
+        type: number
+        minimum: 0
+        exclusiveMaximum: 0.5
+        default: 0.3
+      total_mass:
+        description: >
+          Mass of the whole column. Each scene's disk density is tuned so that N disks weigh this
+          much (the paper keeps total mass equal across widths). 24 gives unit disk mass at N = 24.
+        type: number
+        exclusiveMinimum: 0
+        default: 24.0
+      gravity:
+        description: Gravitational acceleration (reduced units, 1).
+        type: number
+        exclusiveMinimum: 0
+        default: 1.0
+  presets:
+    description: >
+      Accuracy presets: contact stiffness, time step and settling criterion. The accuracy-cost
+      study (benchmarks/accuracy_cost.py) measures each one's error in phi and its CPU cost per tap.
+    type: object
+    additionalProperties:
+      $ref: "#/$defs/preset"
+    default:
+      fast: {youngs_modulus: 1.0e+6, dt_fraction: 0.03, settle_ke: 1.0e-8, settle_check_steps: 1000, settle_budget: 200.0}
+      standard: {youngs_modulus: 2.0e+7, dt_fraction: 0.03, settle_ke: 1.0e-9, settle_check_steps: 2000, settle_budget: 200.0}
+      accurate: {youngs_modulus: 4.0e+8, dt_fraction: 0.03, settle_ke: 1.0e-10, settle_check_steps: 4000, settle_budget: 200.0}
+  scenes:
+    description: "The systems simulated: one entry per (width, friction) pair."
+    type: array
+    minItems: 1
+    items:
+      $ref: "#/$defs/scene"
+  protocol:
+    description: The annealed tapping protocol of the paper (Gamma ramps down and up, repeated).
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      gamma_max:
+        description: Largest tap intensity Gamma = v0 / sqrt(sigma g) (paper about 20), Gamma >= 0.
+        type: number
+        minimum: 0
+        default: 20.0
+      gamma_min:
+        description: Smallest tap intensity at the bottom of each ramp, 0 <= gamma_min <= gamma_max.
+        type: number
+        minimum: 0
+        default: 1.0
+      gamma_step:
+        description: Change of Gamma between consecutive steps of the ramp (Delta Gamma > 0).
+        type: number
+        exclusiveMinimum: 0
+        default: 1.0
+      taps_per_step:
+        description: Taps at each Gamma before it changes (paper 130).
+        type: integer
+        minimum: 1
+        default: 130
+      taps_averaged:
+        description: The last taps of each step that are averaged (paper 30), <= taps_per_step.
+        type: integer
+        minimum: 1
+        default: 30
+      cycles:
+        description: Repetitions of the down-and-up ramp (paper 3).
+        type: integer
+        minimum: 1
+        default: 3
+      instances:
+        description: Independent replicas of every chain (paper 20 for error bars); instances differ in the initial pour.
+        type: integer
+        minimum: 1
+        default: 1
+      seed:
+        description: Base random seed; chain (scene, instance) derives its engine seeds from it.
+        type: integer
+        minimum: 1
+        default: 1
+      taps_per_job:
+        description: Taps simulated by one engine process (one Snakemake job, one segment of a chain between restart files).
+        type: integer
+        minimum: 1
+        default: 200
+      pour_settle_time:
+        description: Time allowed for the initial pour to settle before the first tap.
+        type: number
+        exclusiveMinimum: 0
+        default: 100.0
+  steady:
+    description: Steady-state runs at fixed Gamma for volume histograms (paper 1000 taps at 1.9, 5.1, 14.4 for H = 1.846).
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      widths:
+        description: Widths H whose scenes (both frictions) get steady-state runs; empty disables them.
+        type: array
+        items: {type: number, exclusiveMinimum: 1, exclusiveMaximum: 1.8660254037844386}
+        default: [1.846]
+      gammas:
+        description: Tap intensities of the steady-state runs, each >= 0.
+        type: array
+        items: {type: number, minimum: 0}
+        default: [1.9, 5.1, 14.4]
+      taps:
+        description: Taps recorded at each Gamma after the transient.
+        type: integer
+        minimum: 1
+        default: 1000
+      transient:
+        description: Taps discarded at each Gamma before recording.
+        type: integer
+        minimum: 0
+        default: 50
+  outputs:
+    description: What each engine run keeps.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      settled_dumps:
+        description: Keep the settled-state dump of every tap (needed for Fig. 1 and gap statistics).
+        type: boolean
+        default: true
+required: [scenes]
+
+$defs:
+  preset:
+    type: object
+    additionalProperties: false
+    required: [youngs_modulus, dt_fraction, settle_ke, settle_check_steps, settle_budget]
+    properties:
+      youngs_modulus:
+        description: Young's modulus Y of the Hertz contact (reduced units; disk mass ~1). Stiffer is closer to the rigid disks of the model and costs more.
+        type: number
+        exclusiveMinimum: 0
+      dt_fraction:
+        description: Time step as a fraction of the Hertz collision time at the scene's largest impact speed (0 < f <= 0.2; 0.2 is the stability bound).
+        type: number
+        exclusiveMinimum: 0
+        maximum: 0.2
+      settle_ke:
+        description: The column is at rest when the largest kinetic energy of any disk is below this (units m sigma g with m the disk mass).
+        type: number
+        exclusiveMinimum: 0
+      settle_check_steps:
+        description: Steps between two checks of the settling criterion.
+        type: integer
+        minimum: 1
+      settle_budget:
+        description: Longest settling time allowed after a tap's landing; a tap that has not settled by then stops the chain with an error.
+        type: number
+        exclusiveMinimum: 0
+  scene:
+    type: object
+    additionalProperties: false
+    required: [H, mu]
+    properties:
+      H:
+        description: Channel width in disk diameters, 1 < H < 1 + sqrt(3/4) ~ 1.866 (single file, no passing).
+        type: number
+        exclusiveMinimum: 1
+        exclusiveMaximum: 1.8660254037844386
+      mu:
+        description: Coulomb friction coefficient (static = dynamic), mu >= 0; paper 0.5 (frictional) and 1e-5 ("frictionless"). Below 1e-4 no tangential model is emitted.
+        type: number
+        minimum: 0
+      N:
+        description: Number of disks, N >= 2. Default gives equal column height across widths (N = 24 at H = 1.846, 17 at 1.28).
+        type: integer
+        minimum: 2
+      restitution:
+        description: Overrides material.restitution for this scene, 0 < e <= 1.
+        type: number
+        exclusiveMinimum: 0
+        maximum: 1
+      tap:
+        description: How a tap is applied. `kick` is the paper's (container thrown at v0 = Gamma, exact container frame); `sine` is a lab-frame vibrating base.
+        type: string
+        enum: [kick, sine]
+        default: kick
+      sine_frequency:
+        description: For tap = sine, the frequency nu of the one-period sine pulse of the base; the amplitude is A = Gamma g / (2 pi nu)^2.
+        type: number
+        exclusiveMinimum: 0
+        default: 1.0
+      gamma_jitter:
+        description: Relative tap-to-tap jitter eps of the intensity, Gamma (1 + eps xi) with xi ~ N(0, 1); 0 disables it.
+        type: number
+        minimum: 0
+        maximum: 0.5
+        default: 0.0
