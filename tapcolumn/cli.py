@@ -52,7 +52,10 @@ def _setup_analytic(p: argparse.ArgumentParser) -> None:
 def _analytic(args: argparse.Namespace) -> int:
     from analysis import bowles_ashwin
 
-    info = bowles_ashwin.summary(args.H, args.N)
+    try:
+        info = bowles_ashwin.summary(args.H, args.N)
+    except ValueError as exc:  # out-of-range H or N: the model states which
+        raise TapcolumnError(str(exc)) from None
     if args.json:
         print(json.dumps(info, indent=2))
     else:
