@@ -1,1 +1,121 @@
 """Engine-side subcommands of `tapcolumn` (render, tap); importing this registers them."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from tapcolumn import config as cfg
+from tapcolumn.cli import command
+from tapcolumn.errors import TapcolumnError
+
+DEFAULT_CONFIG = cfg.REPO / "config.yaml"
+DECKS = cfg.REPO / "decks"
+DEMO_GAMMAS = (20.0, 10.0, 5.0, 1.0, 5.0)  # the committed decks' gammas.txt: a short demo ramp
+
+
+def scene_from_flags(args: argparse.Namespace, config: dict[str, Any]) -> dict[str, Any]:
+    """A scene given on the command line, validated by the same schema as a config file."""
+    raw: dict[str, Any] = {"H": args.H, "mu": args.mu}
+    if args.N is not None:
+        raw["N"] = args.N
+    if getattr(args, "restitution", None) is not None:
+        raw["restitution"] = args.restitution
+    trial = {**{k: v for k, v in config.items() if k not in ("scenes", "presets")}, "scenes": [raw]}
+    trial["presets"] = config["presets"]
+    trial["steady"] = {**config["steady"], "widths": []}
+    return cfg.validate(trial, source="command line")["scenes"][0]
+
+
+def jittered(gammas: list[float], eps: float, seed: int) -> list[float]:
+    """Gamma (1 + eps xi), xi ~ N(0, 1), clipped at 0; eps = 0 returns the nominal values."""
+    if eps <= 0:
+        return list(gammas)
+    rng = np.random.default_rng(seed)
+    xi = rng.standard_normal(len(gammas))
+    return [max(0.0, g * (1.0 + eps * x)) for g, x in zip(gammas, xi, strict=True)]
+
+
+def _setup_tap(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--H", type=float, required=True, help="channel width, 1 < H < 1.866")
+    p.add_argument("--N", type=int, help="number of disks (default: equal column height)")
+    p.add_argument("--mu", type=float, required=True, help="friction coefficient")
+    p.add_argument("--restitution", type=float, help="override material.restitution")
+    p.add_argument("--gamma", type=float, required=True, help="tap intensity v0/sqrt(sigma g) >= 0")
+    p.add_argument("--taps", type=int, default=10, help="number of taps")
+    p.add_argument("--seed", type=int, default=1, help="seed of the initial pour")
+    p.add_argument("--out", type=Path, required=True, help="output directory")
+    p.add_argument("--restart", type=Path, help="continue from this restart file")
+    p.add_argument("--preset", help="accuracy preset (default: the config's)")
+    p.add_argument("--config", type=Path, default=DEFAULT_CONFIG, help="material and presets")
+    p.add_argument("--monitor-overlap", type=int, default=0, metavar="STEPS",
+                   help="record the largest overlap every STEPS steps (costly; 0 = off)")
+    p.add_argument("--engine", default=None, help="liggghts (default: the config's)")
+
+
+@command("tap", _setup_tap)
+def _tap(args: argparse.Namespace) -> int:
+    """Run taps at one Gamma and write DIR/taps.parquet, DIR/final.restart, DIR/settled.dump."""
+    from tapcolumn import engine, scene
+
+    if not (args.gamma >= 0 and math.isfinite(args.gamma)):
+        raise TapcolumnError(f"--gamma = {args.gamma} is out of range: must be >= 0")
+    if args.taps < 1:
+        raise TapcolumnError(f"--taps = {args.taps} is out of range: must be >= 1")
+    config = cfg.load(args.config)
+    sc = scene_from_flags(args, config)
+    params = scene.deck_parameters(
+        sc, config, seed=args.seed, preset_name=args.preset, gamma_max=args.gamma
+    )
+    params.monitor_overlap_every = args.monitor_overlap
+    table = engine.run_segment(
+        params, [args.gamma] * args.taps, args.out, restart_in=args.restart,
+        engine=args.engine or config["engine"],
+    )
+    print(
+        f"{args.out}/taps.parquet: {len(table)} taps, mean phi {table.phi.mean():.4f}, "
+        f"{table.cpu_seconds.sum():.2f} s engine time"
+    )
+    return 0
+
+
+def _setup_render(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", type=Path, default=DEFAULT_CONFIG)
+    p.add_argument("--out", type=Path, default=DECKS, help="directory of the rendered decks")
+    p.add_argument("--check", action="store_true", help="only report decks that are stale")
+
+
+def render_all(config: dict[str, Any], out: Path) -> dict[Path, str]:
+    """The committed decks: one directory per scene with in.tap (fresh pour) and gammas.txt."""
+    from tapcolumn import render, scene
+
+    files: dict[Path, str] = {}
+    for sc in config["scenes"]:
+        params = scene.deck_parameters(sc, config, seed=config["protocol"]["seed"])
+        files[out / sc["name"] / "in.tap"] = render.render_deck(params, config["engine"])
+        files[out / sc["name"] / "gammas.txt"] = "".join(f"{g:g}\n" for g in DEMO_GAMMAS)
+    return files
+
+
+@command("render", _setup_render)
+def _render(args: argparse.Namespace) -> int:
+    """Render the decks of every scene of a config into decks/ (or check they are current)."""
+    config = cfg.load(args.config)
+    files = render_all(config, args.out)
+    stale = [p for p, text in files.items() if not p.exists() or p.read_text() != text]
+    if args.check:
+        if stale:
+            raise TapcolumnError(
+                f"{stale[0]}: stale deck ({len(stale)} of {len(files)}); run `tapcolumn render`"
+            )
+        print(f"{len(files)} deck files current")
+        return 0
+    for path, text in files.items():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+    print(f"wrote {len(files)} files under {args.out}")
+    return 0

@@ -1,0 +1,251 @@
+"""Run one segment of a chain in an engine process and turn its output into per-tap rows.
+
+A segment is a list of taps run by one engine process, from a fresh pour or from the restart
+file of the previous segment. Outputs are written to a scratch directory and moved into place
+only once the segment is complete and every invariant holds, so a crash, a kill or a violated
+invariant never leaves a half-written result that looks finished.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import shutil
+import subprocess
+import tempfile
+from collections.abc import Sequence
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from analysis import dumps, geometry
+from tapcolumn.errors import DumpError, EngineError
+from tapcolumn.render import write_deck
+from tapcolumn.scene import DeckParameters
+
+ENGINE_BINARY = {"liggghts": "liggghts"}
+SETTLED_OVERLAP_BOUND = 0.1  # sigma: a settled disk deeper than this in a wall or neighbour is unphysical
+OUTPUTS = ("taps.parquet", "final.restart", "settled.dump", "log.liggghts", "in.tap")
+
+_TAP_RE = re.compile(r"^TAPCOLUMN_TAP (\S+) (\S+) (\S+) (\S+) (\S+) (\S+)\s*$")
+_START_RE = re.compile(r"^TAPCOLUMN_START (\d+)")
+_LOOP_RE = re.compile(r"^Loop time of (\S+) on")
+
+
+def find_engine(engine: str = "liggghts") -> str:
+    binary = shutil.which(ENGINE_BINARY.get(engine, engine))
+    if binary is None:
+        raise EngineError(
+            f"{engine}: engine not found on PATH (install it with `make engine`, "
+            "i.e. apt-get install liggghts)"
+        )
+    return binary
+
+
+def _tail(path: Path, lines: int = 6) -> str:
+    try:
+        text = path.read_text(errors="replace").splitlines()
+    except FileNotFoundError:
+        return "(no output)"
+    keep = [t.strip() for t in text if t.strip()][-lines:]
+    return " | ".join(keep)
+
+
+def _engine_failure(screen: Path, returncode: int, context: str) -> EngineError:
+    text = screen.read_text(errors="replace") if screen.exists() else ""
+    for line in text.splitlines():
+        if line.startswith("TAPCOLUMN_ERROR"):
+            return EngineError(f"{context}: {line.removeprefix('TAPCOLUMN_ERROR').strip()}")
+    for line in text.splitlines():
+        if line.startswith("ERROR"):
+            return EngineError(f"{context}: engine error: {line.strip()}")
+    how = f"killed by signal {-returncode}" if returncode < 0 else f"exit status {returncode}"
+    return EngineError(f"{context}: engine stopped ({how}); last output: {_tail(screen)}")
+
+
+def parse_log(log: Path) -> tuple[int, list[dict[str, float]]]:
+    """Start step and the per-tap records (with summed engine loop time) of a LIGGGHTS log."""
+    start_step = -1
+    records: list[dict[str, float]] = []
+    loop_time = 0.0
+    with open(log, errors="replace") as fh:
+        for line in fh:
+            if m := _LOOP_RE.match(line):
+                loop_time += float(m.group(1))
+            elif m := _START_RE.match(line):
+                start_step = int(m.group(1))
+                loop_time = 0.0
+            elif m := _TAP_RE.match(line):
+                tap, gamma, step, checks, ke_max, y_max = m.groups()
+                records.append(
+                    {
+                        "tap": int(tap),
+                        "gamma": float(gamma),
+                        "step": int(step),
+                        "settle_checks": int(checks),
+                        "ke_max": float(ke_max),
+                        "y_max": float(y_max),
+                        "cpu_seconds": loop_time,
+                    }
+                )
+                loop_time = 0.0
+    if start_step < 0:
+        raise DumpError(f"{log}: no TAPCOLUMN_START line (engine log truncated?)")
+    return start_step, records
+
+
+def parse_overlaps(path: Path) -> dict[int, float]:
+    """Largest overlap (pair or wall) per tap from the optional overlap monitor."""
+    if not path.exists():
+        return {}
+    table = np.loadtxt(path, comments="#", ndmin=2)
+    out: dict[int, float] = {}
+    for tap, pair, wall in table:
+        out[int(tap)] = max(out.get(int(tap), 0.0), float(pair), float(wall))
+    return out
+
+
+def tap_rows(
+    params: DeckParameters,
+    records: list[dict[str, float]],
+    start_step: int,
+    dump_path: Path,
+    overlaps: dict[int, float],
+) -> pd.DataFrame:
+    """One row per tap: the record, the settled geometry, and the invariants checked."""
+    frames = list(dumps.read_frames(dump_path, n_atoms=params.N))
+    if len(frames) != len(records):
+        raise DumpError(f"{dump_path}: {len(frames)} settled frames for {len(records)} taps")
+    rows: list[dict[str, Any]] = []
+    prev_step = start_step
+    for rec, frame in zip(records, frames, strict=True):
+        order = np.argsort(frame.y, kind="stable")
+        y, x = frame.y[order], frame.x[order]
+        gaps = geometry.vertical_gaps(y)
+        volume = geometry.column_volume(y, params.H)
+        code = geometry.classify_gaps(gaps, params.H)
+        rows.append(
+            {
+                "scene": params.name,
+                "H": params.H,
+                "N": params.N,
+                "mu": params.mu,
+                "preset": params.preset,
+                "tap": int(rec["tap"]),
+                "gamma": rec["gamma"],
+                "phi": geometry.packing_fraction(params.N, volume),
+                "V": volume,
+                "n_stacked": geometry.nearest_class_counts(gaps, params.H),
+                "gap_code": code,
+                "on_model": geometry.OTHER not in code,
+                "settle_time": rec["settle_checks"] * params.settle_check_steps * params.dt,
+                "steps": int(rec["step"] - prev_step),
+                "pair_overlap": geometry.pair_overlap(x, y),
+                "wall_overlap": geometry.wall_overlap(x, y, params.H),
+                "max_overlap": overlaps.get(int(rec["tap"]), math.nan),
+                "ke_max": rec["ke_max"],
+                "cpu_seconds": rec["cpu_seconds"],
+                "order_ok": geometry.order_preserved(frame.ids, frame.y),
+                "heights": y.tolist(),
+                "xs": x.tolist(),
+            }
+        )
+        prev_step = int(rec["step"])
+    table = pd.DataFrame(rows)
+    check_invariants(params, table)
+    return table
+
+
+def check_invariants(params: DeckParameters, table: pd.DataFrame) -> None:
+    """Stop with one line naming scene, tap, invariant and value at the first violation."""
+    for row in table.itertuples():
+        where = f"scene {params.name}, tap {row.tap}"
+        values = np.concatenate([row.heights, row.xs, [row.V, row.ke_max]])
+        if not np.isfinite(values).all():
+            raise EngineError(f"{where}: invariant 'finite' violated (non-finite position or energy)")
+        worst = max(row.pair_overlap, row.wall_overlap)
+        if worst > SETTLED_OVERLAP_BOUND:
+            raise EngineError(
+                f"{where}: invariant 'overlap < {SETTLED_OVERLAP_BOUND}' violated "
+                f"(settled overlap {worst:.4g} sigma)"
+            )
+        if not row.order_ok:
+            raise EngineError(f"{where}: invariant 'vertical order' violated (disks swapped: tunnelling)")
+        if not row.ke_max < params.settle_ke_abs:
+            raise EngineError(
+                f"{where}: invariant 'at rest' violated (max disk KE {row.ke_max:.3g} >= "
+                f"{params.settle_ke_abs:.3g})"
+            )
+
+
+def run_segment(
+    params: DeckParameters,
+    gammas: Sequence[float],
+    out_dir: Path,
+    restart_in: Path | None = None,
+    first_tap: int = 0,
+    engine: str = "liggghts",
+    keep_dump: bool = True,
+) -> pd.DataFrame:
+    """Run `gammas` taps in one engine process; on success out_dir holds the OUTPUTS."""
+    if len(gammas) == 0:
+        raise EngineError(f"scene {params.name}: a segment needs at least one tap")
+    if any((not math.isfinite(g)) or g < 0 for g in gammas):
+        raise EngineError(f"scene {params.name}: gamma must be finite and >= 0")
+    binary = find_engine(engine)
+    if restart_in is not None:
+        restart_in = Path(restart_in).resolve()
+        if not restart_in.is_file() or restart_in.stat().st_size == 0:
+            raise DumpError(f"{restart_in}: restart file is missing or empty")
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    scratch = Path(tempfile.mkdtemp(prefix=".segment-", dir=out_dir))
+    try:
+        seg = replace(
+            params,
+            restart_in=str(restart_in) if restart_in else "",
+            first_tap=first_tap,
+            overlap_file="overlaps.txt",
+        )
+        (scratch / seg.gamma_file).write_text("".join(f"{g:.10g}\n" for g in gammas))
+        write_deck(seg, scratch / "in.tap", engine)
+        screen = scratch / "screen.txt"
+        with open(screen, "w") as out:
+            proc = subprocess.run(
+                ["stdbuf", "-o0", binary, "-in", "in.tap", "-log", "log.liggghts"],
+                cwd=scratch,
+                stdout=out,
+                stderr=subprocess.STDOUT,
+                stdin=subprocess.DEVNULL,
+                env={**os.environ, "OMP_NUM_THREADS": "1"},
+            )
+        context = f"scene {params.name}, taps {first_tap}-{first_tap + len(gammas) - 1}"
+        text = screen.read_text(errors="replace")
+        if proc.returncode != 0 or "TAPCOLUMN_ERROR" in text or "TAPCOLUMN_DONE" not in text:
+            raise _engine_failure(screen, proc.returncode, context)
+        start_step, records = parse_log(scratch / "log.liggghts")
+        if len(records) != len(gammas):
+            raise EngineError(f"{context}: engine recorded {len(records)} of {len(gammas)} taps")
+        table = tap_rows(
+            seg, records, start_step, scratch / seg.dump_file, parse_overlaps(scratch / "overlaps.txt")
+        )
+        table.to_parquet(scratch / "taps.parquet", index=False)
+        if not keep_dump:
+            (scratch / seg.dump_file).write_text("")
+        # taps.parquet last: its presence marks the segment finished
+        for name in OUTPUTS[::-1]:
+            os.replace(scratch / name, out_dir / name)
+        if (scratch / "overlaps.txt").exists():
+            os.replace(scratch / "overlaps.txt", out_dir / "overlaps.txt")
+        return table
+    except BaseException:
+        failed = out_dir / "failed"
+        shutil.rmtree(failed, ignore_errors=True)
+        os.replace(scratch, failed)  # keep the evidence, out of the way of finished outputs
+        raise
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
