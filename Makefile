@@ -7,6 +7,8 @@ BIN := $(VENV)/bin
 CONFIG ?= config.yaml
 CORES ?= 2
 STAMP := $(VENV)/.installed
+# rules call `tapcolumn` and `snakemake` from the venv
+export PATH := $(abspath $(BIN)):$(PATH)
 
 .PHONY: run test test-quick figures lint format bench engine venv clean-results report
 
@@ -23,6 +25,11 @@ engine:
 	@command -v liggghts >/dev/null || { \
 	  echo "installing Debian package liggghts"; \
 	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq liggghts >/dev/null; }
+
+# Debian SLURM + munge for the `slurm` tests (tests/slurm_cluster.py); apt runs only when missing.
+.PHONY: slurm-deps
+slurm-deps:
+	@bash tests/install_slurm.sh
 
 run: venv engine
 	$(BIN)/snakemake --profile workflow/profiles/default --configfile $(CONFIG) --cores $(CORES)

@@ -24,8 +24,8 @@ protocol:
   gamma_max: 20.0
   gamma_min: 1.0
   gamma_step: 4.75
-  taps_per_step: 10
-  taps_averaged: 5
+  taps_per_step: 6
+  taps_averaged: 4
   cycles: 1
   instances: 1
   seed: 1

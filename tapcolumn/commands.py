@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 import math
 from pathlib import Path
 from typing import Any
@@ -118,4 +119,146 @@ def _render(args: argparse.Namespace) -> int:
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(text)
     print(f"wrote {len(files)} files under {args.out}")
+    return 0
+
+
+def _setup_chain_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", type=Path, required=True, help="config file of the study")
+    p.add_argument("--scene", required=True, help="scene name, e.g. H1.846_N24_mu0.5")
+    p.add_argument("--kind", required=True, help="chain kind: ramp or steady-G<Gamma>")
+    p.add_argument("--instance", type=int, required=True)
+    p.add_argument("--segment", type=int, required=True)
+
+
+def _setup_segment(p: argparse.ArgumentParser) -> None:
+    _setup_chain_args(p)
+    p.add_argument("--out", type=Path, required=True, help="segment directory")
+    p.add_argument("--restart", type=Path, help="final.restart of the previous segment")
+
+
+def segment_context(args: argparse.Namespace) -> tuple[dict[str, Any], Any, Any]:
+    """Config, deck parameters and schedule slice of one chain segment."""
+    from tapcolumn import protocol, scene
+
+    config = cfg.load(args.config)
+    sc = cfg.scene_by_name(config, args.scene)
+    if args.instance < 0 or args.instance >= config["protocol"]["instances"]:
+        raise TapcolumnError(f"--instance = {args.instance} is out of range for the config")
+    try:
+        part = protocol.segment_slice(args.kind, config, args.segment)
+    except ValueError as exc:
+        raise TapcolumnError(str(exc)) from None
+    seed = protocol.chain_seed(config["protocol"]["seed"], sc["name"], args.instance, args.kind)
+    params = scene.deck_parameters(sc, config, seed=seed)
+    gammas = jittered(
+        part.gamma_nominal.tolist(), sc.get("gamma_jitter", 0.0), seed * 1000003 + args.segment
+    )
+    part = part.assign(gamma_applied=gammas)
+    return config, params, part
+
+
+@command("segment", _setup_segment)
+def _segment(args: argparse.Namespace) -> int:
+    """Run one segment of a chain (the Snakemake simulate rule calls this)."""
+    from tapcolumn import engine
+
+    config, params, part = segment_context(args)
+    if args.segment > 0 and args.restart is None:
+        raise TapcolumnError("--restart is required for every segment after the first")
+    label = f"{args.scene} {args.kind} instance {args.instance} segment {args.segment}"
+    table = engine.run_segment(
+        params,
+        part.gamma_applied.tolist(),
+        args.out,
+        restart_in=args.restart if args.segment > 0 else None,
+        first_tap=int(part.tap.iloc[0]),
+        engine=config["engine"],
+        progress_label=label,
+    )
+    print(f"{label}: {len(table)} taps done, mean phi {table.phi.mean():.4f}", file=sys.stderr)
+    return 0
+
+
+def _setup_parse(p: argparse.ArgumentParser) -> None:
+    _setup_chain_args(p)
+    p.add_argument("--dir", type=Path, required=True, help="finished segment directory")
+    p.add_argument("--out", type=Path, required=True, help="rows.parquet to write")
+
+
+@command("parse-segment", _setup_parse)
+def _parse_segment(args: argparse.Namespace) -> int:
+    """Per-tap rows of a finished segment from its log and settled dump (MDAnalysis)."""
+    from tapcolumn import engine
+
+    config, params, part = segment_context(args)
+    rows = engine.parse_run_dir(params, args.dir)
+    if rows.tap.tolist() != part.tap.tolist():
+        raise TapcolumnError(f"{args.dir}: taps {rows.tap.min()}-{rows.tap.max()} do not match the schedule")
+    sc = cfg.scene_by_name(config, args.scene)
+    chain = {
+        "run": config["run"],
+        "protocol": "ramp" if args.kind == "ramp" else "steady",
+        "kind": args.kind,
+        "frictional": sc["frictional"],
+        "instance": args.instance,
+        "segment": args.segment,
+    }
+    rows = rows.assign(**chain).merge(
+        part[["tap", "cycle", "step", "direction", "gamma_nominal"]], on="tap", how="left"
+    )
+    write_table_atomic(rows, args.out)
+    return 0
+
+
+def write_table_atomic(table: Any, path: Path) -> None:
+    """Write a parquet table under a temporary name and rename: never a half-written table."""
+    import os
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    table.to_parquet(tmp, index=False)
+    os.replace(tmp, path)
+
+
+def _setup_tables(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", type=Path, required=True)
+    p.add_argument("--results", type=Path, required=True, help="results/<run> directory")
+    p.add_argument("--taps", type=Path, required=True, help="taps.parquet to write")
+    p.add_argument("--steps", type=Path, required=True, help="steps.parquet to write")
+
+
+def expected_rows(config: dict[str, Any], results: Path) -> list[Path]:
+    """rows.parquet of every segment of every chain of a config (same list as the workflow)."""
+    from tapcolumn import protocol
+
+    paths = []
+    for sc in config["scenes"]:
+        for kind in protocol.chain_kinds(config, sc):
+            for instance in range(config["protocol"]["instances"]):
+                for seg in range(protocol.n_segments(kind, config)):
+                    paths.append(
+                        results / "chains" / sc["name"] / kind / f"i{instance}" / f"seg{seg}"
+                        / "rows.parquet"
+                    )
+    return paths
+
+
+@command("tables", _setup_tables)
+def _tables(args: argparse.Namespace) -> int:
+    """Assemble results/<run>/taps.parquet (all taps) and steps.parquet (per Gamma step)."""
+    import pandas as pd
+
+    from analysis import steps as step_stats
+    from tapcolumn.cli import read_table
+
+    config = cfg.load(args.config)
+    parts = [read_table(p) for p in expected_rows(config, args.results)]
+    taps = pd.concat(parts, ignore_index=True).sort_values(
+        ["protocol", "scene", "kind", "instance", "tap"], kind="stable"
+    )
+    taps = taps.reset_index(drop=True)
+    steps = step_stats.aggregate_steps(taps, config["protocol"]["taps_averaged"])
+    write_table_atomic(taps, args.taps)
+    write_table_atomic(steps, args.steps)
+    print(f"{args.taps}: {len(taps)} taps; {args.steps}: {len(steps)} steps", file=sys.stderr)
     return 0

@@ -13,6 +13,7 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 import tempfile
 from collections.abc import Sequence
 from dataclasses import replace
@@ -29,6 +30,7 @@ from tapcolumn.scene import DeckParameters
 
 ENGINE_BINARY = {"liggghts": "liggghts"}
 SETTLED_OVERLAP_BOUND = 0.1  # sigma: a settled disk deeper than this in a wall or neighbour is unphysical
+PROGRESS_SECONDS = 10.0
 OUTPUTS = ("taps.parquet", "final.restart", "settled.dump", "log.liggghts", "in.tap")
 
 _TAP_RE = re.compile(r"^TAPCOLUMN_TAP (\S+) (\S+) (\S+) (\S+) (\S+) (\S+)\s*$")
@@ -104,8 +106,8 @@ def parse_overlaps(path: Path) -> dict[int, float]:
         return {}
     table = np.loadtxt(path, comments="#", ndmin=2)
     out: dict[int, float] = {}
-    for tap, pair, wall in table:
-        out[int(tap)] = max(out.get(int(tap), 0.0), float(pair), float(wall))
+    for tap, *depths in table:
+        out[int(tap)] = max(out.get(int(tap), 0.0), *map(float, depths))
     return out
 
 
@@ -182,6 +184,50 @@ def check_invariants(params: DeckParameters, table: pd.DataFrame) -> None:
             )
 
 
+def parse_run_dir(params: DeckParameters, run_dir: Path) -> pd.DataFrame:
+    """Per-tap rows of a finished engine run directory (log + settled dump), invariants checked."""
+    log = Path(run_dir) / "log.liggghts"
+    if not log.is_file():
+        raise DumpError(f"{log}: engine log is missing")
+    start_step, records = parse_log(log)
+    return tap_rows(
+        params,
+        records,
+        start_step,
+        Path(run_dir) / params.dump_file,
+        parse_overlaps(Path(run_dir) / "overlaps.txt"),
+    )
+
+
+def _run_with_progress(cmd: list[str], cwd: Path, screen: Path, total: int, label: str) -> int:
+    """Run the engine, reporting taps done / total on stderr (the rule's log) as they finish."""
+    with open(screen, "w") as out:
+        proc = subprocess.Popen(
+            cmd,
+            cwd=cwd,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            env={**os.environ, "OMP_NUM_THREADS": "1"},
+        )
+        reported = -1
+        try:
+            while True:
+                try:
+                    proc.wait(timeout=PROGRESS_SECONDS)
+                    break
+                except subprocess.TimeoutExpired:
+                    done = screen.read_text(errors="replace").count("TAPCOLUMN_TAP ")
+                    if done != reported:
+                        print(f"{label}: {done}/{total} taps", file=sys.stderr, flush=True)
+                        reported = done
+        except BaseException:
+            proc.kill()
+            proc.wait()
+            raise
+    return proc.returncode
+
+
 def run_segment(
     params: DeckParameters,
     gammas: Sequence[float],
@@ -189,7 +235,7 @@ def run_segment(
     restart_in: Path | None = None,
     first_tap: int = 0,
     engine: str = "liggghts",
-    keep_dump: bool = True,
+    progress_label: str = "",
 ) -> pd.DataFrame:
     """Run `gammas` taps in one engine process; on success out_dir holds the OUTPUTS."""
     if len(gammas) == 0:
@@ -214,28 +260,21 @@ def run_segment(
         (scratch / seg.gamma_file).write_text("".join(f"{g:.10g}\n" for g in gammas))
         write_deck(seg, scratch / "in.tap", engine)
         screen = scratch / "screen.txt"
-        with open(screen, "w") as out:
-            proc = subprocess.run(
-                ["stdbuf", "-o0", binary, "-in", "in.tap", "-log", "log.liggghts"],
-                cwd=scratch,
-                stdout=out,
-                stderr=subprocess.STDOUT,
-                stdin=subprocess.DEVNULL,
-                env={**os.environ, "OMP_NUM_THREADS": "1"},
-            )
         context = f"scene {params.name}, taps {first_tap}-{first_tap + len(gammas) - 1}"
-        text = screen.read_text(errors="replace")
-        if proc.returncode != 0 or "TAPCOLUMN_ERROR" in text or "TAPCOLUMN_DONE" not in text:
-            raise _engine_failure(screen, proc.returncode, context)
-        start_step, records = parse_log(scratch / "log.liggghts")
-        if len(records) != len(gammas):
-            raise EngineError(f"{context}: engine recorded {len(records)} of {len(gammas)} taps")
-        table = tap_rows(
-            seg, records, start_step, scratch / seg.dump_file, parse_overlaps(scratch / "overlaps.txt")
+        returncode = _run_with_progress(
+            ["stdbuf", "-o0", binary, "-in", "in.tap", "-log", "log.liggghts"],
+            scratch,
+            screen,
+            len(gammas),
+            progress_label or context,
         )
+        text = screen.read_text(errors="replace")
+        if returncode != 0 or "TAPCOLUMN_ERROR" in text or "TAPCOLUMN_DONE" not in text:
+            raise _engine_failure(screen, returncode, context)
+        table = parse_run_dir(seg, scratch)
+        if len(table) != len(gammas):
+            raise EngineError(f"{context}: engine recorded {len(table)} of {len(gammas)} taps")
         table.to_parquet(scratch / "taps.parquet", index=False)
-        if not keep_dump:
-            (scratch / seg.dump_file).write_text("")
         # taps.parquet last: its presence marks the segment finished
         for name in OUTPUTS[::-1]:
             os.replace(scratch / name, out_dir / name)

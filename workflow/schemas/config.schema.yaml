@@ -59,8 +59,8 @@ properties:
     additionalProperties:
       $ref: "#/$defs/preset"
     default:
-      fast: {youngs_modulus: 1.0e+6, dt_fraction: 0.03, settle_ke: 1.0e-8, settle_check_steps: 1000, settle_budget: 200.0}
-      standard: {youngs_modulus: 2.0e+7, dt_fraction: 0.03, settle_ke: 1.0e-9, settle_check_steps: 2000, settle_budget: 200.0}
+      fast: {youngs_modulus: 1.0e+7, dt_fraction: 0.05, settle_ke: 1.0e-8, settle_check_steps: 1000, settle_budget: 200.0}
+      standard: {youngs_modulus: 1.0e+8, dt_fraction: 0.04, settle_ke: 1.0e-9, settle_check_steps: 2000, settle_budget: 200.0}
       accurate: {youngs_modulus: 4.0e+8, dt_fraction: 0.03, settle_ke: 1.0e-10, settle_check_steps: 4000, settle_budget: 200.0}
   scenes:
     description: "The systems simulated: one entry per (width, friction) pair."

@@ -1,0 +1,88 @@
+# Validate the config once (one-line errors naming the field), then derive every target list.
+import copy
+from pathlib import Path
+
+import yaml
+from snakemake.exceptions import WorkflowError
+from snakemake.utils import validate
+
+from tapcolumn import config as tc_config
+from tapcolumn import protocol as tc_protocol
+
+# `from_tables: true` (command line only) rebuilds figures from stored tables: no engine rule
+FROM_TABLES = bool(config.pop("from_tables", False))
+try:
+    STUDY = tc_config.validate(copy.deepcopy(config), source="config")
+except tc_config.ConfigError as exc:
+    raise WorkflowError(str(exc)) from None
+validate(config, schema="../schemas/config.schema.yaml")
+
+RUN = STUDY["run"]
+RESULTS = f"results/{RUN}"
+SNAPSHOT = f"{RESULTS}/config.yaml"
+
+
+def write_snapshot(path: str, cfg: dict) -> None:
+    """The study's config as jobs read it; rewritten only when it changes (keeps mtimes)."""
+    text = yaml.safe_dump(cfg, sort_keys=True)
+    target = Path(path)
+    if not target.exists() or target.read_text() != text:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_text(text)
+
+
+write_snapshot(SNAPSHOT, config)
+
+SCENES = {s["name"]: s for s in STUDY["scenes"]}
+CHAIN_DIR = RESULTS + "/chains/{scene}/{kind}/i{instance}"
+SEGMENT_DIR = CHAIN_DIR + "/seg{segment}"
+
+
+def chains():
+    """(scene, kind, instance, n_segments) of every chain of the study."""
+    out = []
+    for name, scene in SCENES.items():
+        for kind in tc_protocol.chain_kinds(STUDY, scene):
+            n = tc_protocol.n_segments(kind, STUDY)
+            for instance in range(STUDY["protocol"]["instances"]):
+                out.append((name, kind, instance, n))
+    return out
+
+
+def all_rows():
+    return [
+        f"{RESULTS}/chains/{scene}/{kind}/i{instance}/seg{seg}/rows.parquet"
+        for scene, kind, instance, n in chains()
+        for seg in range(n)
+    ]
+
+
+def previous_restart(wildcards):
+    seg = int(wildcards.segment)
+    if seg == 0:
+        return []
+    return (
+        f"{RESULTS}/chains/{wildcards.scene}/{wildcards.kind}/i{wildcards.instance}"
+        f"/seg{seg - 1}/final.restart"
+    )
+
+
+FIGURES = [
+    "fig2_analytic",
+    "fig3_phi_gamma",
+    "fig4_scaled",
+    "fig6_fluctuations",
+]
+if STUDY["steady"]["widths"]:
+    FIGURES += ["fig5_histograms", "flat_measure"]
+
+ALL_TARGETS = [f"{RESULTS}/taps.parquet", f"{RESULTS}/steps.parquet"] + [
+    f"{RESULTS}/figures/{name}.png" for name in FIGURES
+]
+
+
+wildcard_constraints:
+    scene=r"[A-Za-z0-9_.+-]+",
+    kind=r"ramp|steady-G[0-9.e+-]+",
+    instance=r"\d+",
+    segment=r"\d+",

@@ -1,0 +1,47 @@
+# The engine stage: each job runs one segment of one chain, linked to the previous by its restart.
+# Absent when rebuilding figures from stored tables (from_tables: true): no engine can start.
+
+
+if not FROM_TABLES:
+
+    rule simulate_segment:
+        input:
+            restart=previous_restart,
+        output:
+            restart=SEGMENT_DIR + "/final.restart",
+            dump=SEGMENT_DIR + "/settled.dump",
+            engine_log=SEGMENT_DIR + "/log.liggghts",
+            taps=SEGMENT_DIR + "/taps.parquet",
+        log:
+            RESULTS + "/logs/simulate/{scene}/{kind}/i{instance}/seg{segment}.log",
+        params:
+            restart=lambda wc, input: f"--restart {input.restart}" if input.restart else "",
+            config=SNAPSHOT,
+        threads: 1
+        resources:
+            mem_mb=500,
+            runtime=60,
+        shell:
+            "tapcolumn segment --config {params.config} --scene {wildcards.scene}"
+            " --kind {wildcards.kind} --instance {wildcards.instance} --segment {wildcards.segment}"
+            " --out $(dirname {output.taps}) {params.restart} 2> {log}"
+
+
+    rule parse_segment:
+        input:
+            dump=SEGMENT_DIR + "/settled.dump",
+            engine_log=SEGMENT_DIR + "/log.liggghts",
+        output:
+            SEGMENT_DIR + "/rows.parquet",
+        log:
+            RESULTS + "/logs/parse/{scene}/{kind}/i{instance}/seg{segment}.log",
+        params:
+            config=SNAPSHOT,
+        threads: 1
+        resources:
+            mem_mb=500,
+            runtime=10,
+        shell:
+            "tapcolumn parse-segment --config {params.config} --scene {wildcards.scene}"
+            " --kind {wildcards.kind} --instance {wildcards.instance} --segment {wildcards.segment}"
+            " --dir $(dirname {input.dump}) --out {output} 2> {log}"

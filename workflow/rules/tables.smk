@@ -1,0 +1,22 @@
+# Tidy tables every figure reads: all taps of all chains, and the per-Gamma-step averages.
+
+
+if not FROM_TABLES:
+
+    rule tables:
+        input:
+            rows=all_rows(),
+        output:
+            taps=RESULTS + "/taps.parquet",
+            steps=RESULTS + "/steps.parquet",
+        log:
+            RESULTS + "/logs/tables.log",
+        params:
+            config=SNAPSHOT,
+        threads: 1
+        resources:
+            mem_mb=2000,
+            runtime=30,
+        shell:
+            "tapcolumn tables --config {params.config} --results {RESULTS}"
+            " --taps {output.taps} --steps {output.steps} 2> {log}"
