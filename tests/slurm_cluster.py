@@ -54,6 +54,22 @@ REQUIRED_BINARIES = (
     "scontrol",
     "scancel",
 )
+# Client commands wrapped in workdir/bin (first on PATH of cluster.env) so that they find
+# this cluster's slurm.conf even when a caller strips SLURM_* from the environment: the
+# slurm-jobstep plugin (0.6.x) does exactly that before its nested `srun`, which then
+# fails with "Could not establish a configuration source".
+CLIENT_COMMANDS = (
+    "srun",
+    "sbatch",
+    "salloc",
+    "squeue",
+    "sinfo",
+    "scontrol",
+    "scancel",
+    "sacct",
+    "sacctmgr",
+    "sshare",
+)
 STARTUP_TIMEOUT = 60.0  # seconds until the node must be idle
 STOP_TIMEOUT = 10.0  # seconds between SIGTERM and SIGKILL
 CLIENT_TIMEOUT = 20.0  # seconds for one sinfo/squeue/scontrol call
@@ -114,7 +130,7 @@ class SlurmCluster:
         return res.stdout
 
     def jobs(self, workdir: Path | None = None) -> list[dict[str, str]]:
-        """Jobs slurmctld still remembers (MinJobAge=300 s after they end), as dicts of
+        """Jobs slurmctld still remembers (MinJobAge=3600 s after they end), as dicts of
         ``scontrol show job`` fields (JobId, JobName, JobState, Comment, WorkDir, ...).
         With ``workdir``, only jobs submitted from that directory."""
         out = self.run("scontrol", "show", "job", "--oneliner", check=False)
@@ -233,7 +249,7 @@ SelectTypeParameters=CR_Core_Memory
 DefMemPerCPU={def_mem}
 ReturnToService=2
 SlurmdParameters=config_overrides
-MinJobAge=300
+MinJobAge=3600
 KillWait=5
 InactiveLimit=0
 SlurmctldTimeout=30
@@ -243,6 +259,22 @@ PartitionName={PARTITION} Nodes={node} Default=YES MaxTime=INFINITE State=UP
 """
     )
     return conf
+
+
+def _write_client_wrappers(workdir: Path, conf: Path) -> Path:
+    bindir = workdir / "bin"
+    bindir.mkdir(exist_ok=True)
+    for cmd in CLIENT_COMMANDS:
+        real = shutil.which(cmd)
+        if real is None:
+            continue
+        wrapper = bindir / cmd
+        wrapper.write_text(
+            "#!/bin/sh\n# written by tests/slurm_cluster.py; see CLIENT_COMMANDS there\n"
+            f'SLURM_CONF="{conf}" exec "{real}" "$@"\n'
+        )
+        wrapper.chmod(0o755)
+    return bindir
 
 
 def _wait_idle(cluster: SlurmCluster, timeout: float) -> None:
@@ -333,7 +365,10 @@ def _sweep(token: str, timeout: float = STOP_TIMEOUT) -> list[int]:
 
 
 def _cancel_all_jobs(cluster: SlurmCluster, timeout: float = 20.0) -> None:
-    if any(p.poll() is not None for p in cluster.processes.values()):
+    procs = cluster.processes
+    if not {"slurmctld", "slurmd"} <= procs.keys() or any(
+        p.poll() is not None for p in procs.values()
+    ):
         return
     with contextlib.suppress(SlurmHarnessError):
         cluster.run("scancel", "--full", "--user", "root", timeout=10, check=False)
@@ -351,16 +386,21 @@ def single_node_slurm(
 ) -> Iterator[SlurmCluster]:
     """Start munged + slurmctld + slurmd for one node in partition ``debug``; yield a
     ``SlurmCluster``; stop them all on exit. Sets ``SLURM_CONF`` in ``os.environ`` for the
-    duration (restored on exit) and in ``cluster.env``."""
+    duration (restored on exit) and in ``cluster.env``, and puts wrappers of the client
+    commands first on PATH (see CLIENT_COMMANDS)."""
     _check_binaries()
     workdir = Path(workdir).resolve()
     workdir.mkdir(parents=True, exist_ok=True)
     node = socket.gethostname().split(".")[0]
-    sockdir = Path(tempfile.mkdtemp(prefix="tc-munge-", dir="/tmp"))
-    sockdir.chmod(0o755)
     token = secrets.token_hex(8)
     hw = _node_hardware()
-    conf = _write_config(workdir, node, hw, sockdir)
+    sockdir = Path(tempfile.mkdtemp(prefix="tc-munge-", dir="/tmp"))
+    try:
+        sockdir.chmod(0o755)
+        conf = _write_config(workdir, node, hw, sockdir)
+    except BaseException:
+        shutil.rmtree(sockdir, ignore_errors=True)
+        raise
 
     munge_dir = workdir / "munge"
     munge_dir.mkdir(mode=0o700, exist_ok=True)
@@ -373,6 +413,7 @@ def single_node_slurm(
     # inherited from an outer allocation, which would confuse the executor plugin
     env = {k: v for k, v in os.environ.items() if not k.startswith("SLURM_")}
     env["SLURM_CONF"] = str(conf)
+    env["PATH"] = f"{_write_client_wrappers(workdir, conf)}{os.pathsep}{env.get('PATH', '')}"
     daemon_env = dict(env, **{_MARKER: token})
     log = workdir / "log"
     cluster = SlurmCluster(
@@ -391,7 +432,7 @@ def single_node_slurm(
             "slurmd stdout": log / "slurmd.out",
         },
     )
-    saved_conf = os.environ.get("SLURM_CONF")
+    saved = {k: os.environ.get(k) for k in ("SLURM_CONF", "PATH")}
     try:
         cluster.processes["munged"] = _start(
             [
@@ -420,13 +461,14 @@ def single_node_slurm(
             cluster.logs["slurmd stdout"],
         )
         _wait_idle(cluster, startup_timeout)
-        os.environ["SLURM_CONF"] = str(conf)
+        os.environ.update(SLURM_CONF=env["SLURM_CONF"], PATH=env["PATH"])
         yield cluster
     finally:
-        if saved_conf is None:
-            os.environ.pop("SLURM_CONF", None)
-        else:
-            os.environ["SLURM_CONF"] = saved_conf
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
         _cancel_all_jobs(cluster)
         for name in ("slurmd", "slurmctld", "munged"):
             if name in cluster.processes:

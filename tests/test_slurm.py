@@ -76,6 +76,20 @@ def snakemake_local(workdir: Path, *args: str, timeout=RUN_TIMEOUT):
     return run_snakemake(None, workdir, ["--cores", "1", *args], timeout=timeout)
 
 
+def completed_slurm_jobs(cluster: SlurmCluster, workdir: Path, stdout: str) -> list[dict]:
+    """Jobs of one successful snakemake run in ``workdir``, checked to have gone through
+    SLURM: the job ids the plugin reported from sbatch are exactly the jobs slurmctld
+    knows from that directory, all COMPLETED in partition debug under one run id."""
+    reported = set(re.findall(r"SLURM jobid (\d+)", stdout))
+    assert reported, "snakemake reported no SLURM job ids:\n" + stdout[-4000:]
+    jobs = [j for j in cluster.jobs(workdir=workdir) if j["JobId"] in reported]
+    assert {j["JobId"] for j in jobs} == reported, (reported, cluster.jobs(workdir=workdir))
+    assert {j["JobState"] for j in jobs} == {"COMPLETED"}, jobs
+    assert {j["Partition"] for j in jobs} == {cluster.partition}, jobs
+    assert len({j["JobName"] for j in jobs}) == 1, jobs  # the plugin's run id
+    return jobs
+
+
 def tree(root: Path) -> dict[str, str]:
     return {str(p.relative_to(root)): p.read_text() for p in sorted(root.rglob("*")) if p.is_file()}
 
@@ -96,20 +110,14 @@ def test_workflow_runs_through_slurm(slurm_cluster: SlurmCluster, tmp_path: Path
 
     # (a) each non-local job was a SLURM job: slurmctld knows it, by rule, as COMPLETED,
     # and the plugin reported the job ids it got from sbatch
-    jobs = slurm_cluster.jobs(workdir=remote)
-    by_rule = {j.get("Comment", ""): j for j in jobs}
-    assert set(by_rule) == {
-        "rule_greet_wildcards_name=alpha",
-        "rule_greet_wildcards_name=beta",
+    jobs = completed_slurm_jobs(slurm_cluster, remote, res.stdout)
+    assert {j["Comment"] for j in jobs} == {
+        "rule_greet_wildcards_alpha",
+        "rule_greet_wildcards_beta",
         "rule_summary",
     }, jobs
-    assert {j["JobState"] for j in jobs} == {"COMPLETED"}, jobs
-    assert {j["Partition"] for j in jobs} == {"debug"}
-    assert len({j["JobName"] for j in jobs}) == 1  # the plugin's run id
-    reported = set(re.findall(r"SLURM jobid (\d+)", res.stdout))
-    assert reported == {j["JobId"] for j in jobs}, res.stdout[-4000:]
     logs = sorted((remote / ".snakemake" / "slurm_logs").rglob("*.log"))
-    assert {p.stem for p in logs} == reported
+    assert {p.stem for p in logs} == {j["JobId"] for j in jobs}
 
     # (b) same outputs as a local run
     res_local = snakemake_local(local)
@@ -123,5 +131,9 @@ def test_workflow_runs_through_slurm(slurm_cluster: SlurmCluster, tmp_path: Path
     assert "Error in rule boom" in res_fail.stdout, res_fail.stdout[-6000:]
     boom = [j for j in slurm_cluster.jobs(workdir=remote) if j.get("Comment") == "rule_boom"]
     assert len(boom) == 1 and boom[0]["JobState"] == "FAILED", boom
-    assert boom[0]["ExitCode"].startswith("1:") or boom[0]["ExitCode"] != "0:0", boom
-    assert not (remote / "out" / "boom.txt").exists()
+    assert boom[0]["ExitCode"] != "0:0", boom
+    assert f"SLURM-job '{boom[0]['JobId']}' failed" in res_fail.stdout, res_fail.stdout[-6000:]
+    # the rule really ran (and failed) inside the SLURM job; its log is kept on failure
+    boom_log = remote / ".snakemake" / "slurm_logs" / "rule_boom" / f"{boom[0]['JobId']}.log"
+    assert "Error in rule boom" in boom_log.read_text()
+    assert not (remote / "out" / "boom.txt").exists()  # incomplete output removed
