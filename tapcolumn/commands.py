@@ -225,6 +225,7 @@ def _setup_tables(p: argparse.ArgumentParser) -> None:
     p.add_argument("--results", type=Path, required=True, help="results/<run> directory")
     p.add_argument("--taps", type=Path, required=True, help="taps.parquet to write")
     p.add_argument("--steps", type=Path, required=True, help="steps.parquet to write")
+    p.add_argument("--timings", type=Path, required=True, help="timings.parquet to write")
 
 
 def expected_rows(config: dict[str, Any], results: Path) -> list[Path]:
@@ -257,8 +258,13 @@ def _tables(args: argparse.Namespace) -> int:
         ["protocol", "scene", "kind", "instance", "tap"], kind="stable"
     )
     taps = taps.reset_index(drop=True)
+    # engine time varies run to run; kept apart so taps.parquet is byte-identical on rerun
+    timing_cols = ["scene", "kind", "instance", "tap", "gamma", "steps", "cpu_seconds"]
+    timings = taps[timing_cols]
+    taps = taps.drop(columns=["cpu_seconds"])
     steps = step_stats.aggregate_steps(taps, config["protocol"]["taps_averaged"])
     write_table_atomic(taps, args.taps)
     write_table_atomic(steps, args.steps)
+    write_table_atomic(timings, args.timings)
     print(f"{args.taps}: {len(taps)} taps; {args.steps}: {len(steps)} steps", file=sys.stderr)
     return 0

@@ -9,6 +9,7 @@ if not FROM_TABLES:
         output:
             taps=RESULTS + "/taps.parquet",
             steps=RESULTS + "/steps.parquet",
+            timings=RESULTS + "/timings.parquet",
         log:
             RESULTS + "/logs/tables.log",
         params:
@@ -19,4 +20,4 @@ if not FROM_TABLES:
             runtime=30,
         shell:
             "tapcolumn tables --config {params.config} --results {RESULTS}"
-            " --taps {output.taps} --steps {output.steps} 2> {log}"
+            " --taps {output.taps} --steps {output.steps} --timings {output.timings} 2> {log}"

@@ -131,10 +131,10 @@ properties:
     default: {}
     properties:
       widths:
-        description: Widths H whose scenes (both frictions) get steady-state runs; empty disables them.
+        description: Widths H whose scenes (both frictions) get steady-state runs (paper 1.846); empty (default) disables them.
         type: array
         items: {type: number, exclusiveMinimum: 1, exclusiveMaximum: 1.8660254037844386}
-        default: [1.846]
+        default: []
       gammas:
         description: Tap intensities of the steady-state runs, each >= 0.
         type: array

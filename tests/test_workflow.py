@@ -1,0 +1,154 @@
+"""The Snakemake workflow end to end on the smoke config: tables, resume after a kill, bad dumps,
+and figures rebuilt from stored tables without any engine."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+BIN = Path(sys.executable).parent
+SMOKE = REPO / "config" / "smoke.yaml"
+RESULTS = "results/smoke"
+pytestmark = pytest.mark.workflow
+
+
+def snakemake_cmd(workdir: Path, *args: str, config: Path = SMOKE) -> list[str]:
+    return [
+        str(BIN / "snakemake"),
+        "--snakefile",
+        str(REPO / "Snakefile"),
+        "--directory",
+        str(workdir),
+        "--configfile",
+        str(config),
+        "--cores",
+        "2",
+        "--rerun-incomplete",
+        *args,
+    ]
+
+
+def env_with(path_first: Path | None = None) -> dict[str, str]:
+    env = dict(os.environ)
+    parts = ([str(path_first)] if path_first else []) + [str(BIN), env.get("PATH", "")]
+    env["PATH"] = os.pathsep.join(parts)
+    return env
+
+
+def snakemake(workdir: Path, *args: str, config: Path = SMOKE, env=None, check=True):
+    proc = subprocess.run(
+        snakemake_cmd(workdir, *args, config=config),
+        capture_output=True,
+        text=True,
+        env=env or env_with(),
+        timeout=900,
+    )
+    if check and proc.returncode != 0:
+        raise AssertionError(f"snakemake failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
+    return proc
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory) -> Path:
+    """One uninterrupted run of the smoke config (all tables and figures)."""
+    workdir = tmp_path_factory.mktemp("smoke")
+    snakemake(workdir)
+    return workdir
+
+
+@pytest.mark.parametrize("config", ["config.yaml", "config/smoke.yaml", "config/paper.yaml"])
+def test_dry_run_resolves_the_dag(tmp_path, config):
+    proc = snakemake(tmp_path, "-n", "--quiet", "rules", config=REPO / config)
+    assert "simulate_segment" in proc.stdout + proc.stderr
+
+
+def test_smoke_tables_have_the_protocol(smoke_run):
+    taps = pd.read_parquet(smoke_run / RESULTS / "taps.parquet")
+    steps = pd.read_parquet(smoke_run / RESULTS / "steps.parquet")
+    ramp = taps[taps.protocol == "ramp"]
+    # 10 -> 6 -> 2 and back: 6 steps x 3 taps, for each of the 2 scenes
+    assert len(ramp) == 2 * 6 * 3
+    for _, chain in ramp.groupby("scene"):
+        per_step = chain.groupby("step").gamma_nominal.first().tolist()
+        assert per_step == [10.0, 6.0, 2.0, 2.0, 6.0, 10.0]
+        assert chain.tap.tolist() == list(range(18))
+    steady = taps[taps.protocol == "steady"]
+    assert len(steady) == 2 * (1 + 6)
+    assert len(steps) == 2 * 6
+    assert set(steps.n) == {2}
+    assert taps.phi.between(0.5, 0.85).all()
+    assert (taps.order_ok).all()
+    assert "cpu_seconds" not in taps.columns  # engine time lives in timings.parquet
+
+
+def test_kill_and_resume_gives_the_uninterrupted_tables(smoke_run, tmp_path):
+    target = f"{RESULTS}/taps.parquet"
+    second = tmp_path / "chains"
+    proc = subprocess.Popen(
+        snakemake_cmd(tmp_path, target),
+        env=env_with(),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    first_segment = tmp_path / RESULTS / "chains/H1.846_N24_mu0.5/ramp/i0/seg0/rows.parquet"
+    deadline = time.monotonic() + 300
+    while not first_segment.exists() and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    assert first_segment.exists(), "first segment never finished"
+    os.killpg(proc.pid, signal.SIGKILL)  # like a lost node: no cleanup at all
+    proc.wait()
+    assert not (tmp_path / target).exists(), "run finished before the kill; nothing was tested"
+    del second
+    snakemake(tmp_path, target)
+    resumed = pd.read_parquet(tmp_path / target)
+    reference = pd.read_parquet(smoke_run / target)
+    pd.testing.assert_frame_equal(resumed, reference)
+
+
+def test_same_config_and_seed_give_byte_identical_taps(smoke_run, tmp_path):
+    snakemake(tmp_path, f"{RESULTS}/taps.parquet")
+    first = (smoke_run / RESULTS / "taps.parquet").read_bytes()
+    assert (tmp_path / RESULTS / "taps.parquet").read_bytes() == first
+
+
+def test_truncated_dump_fails_the_parse_rule_and_keeps_tables(smoke_run, tmp_path):
+    work = tmp_path / "w"
+    shutil.copytree(smoke_run, work, symlinks=True)
+    taps_before = (work / RESULTS / "taps.parquet").read_bytes()
+    dump = work / RESULTS / "chains/H1.846_N24_mu1e-05/ramp/i0/seg1/settled.dump"
+    text = dump.read_text()
+    dump.write_text(text[: len(text) // 2])  # truncated mid-frame, newer than its rows
+    proc = snakemake(work, f"{RESULTS}/taps.parquet", check=False)
+    assert proc.returncode != 0
+    logs = "".join(p.read_text() for p in (work / RESULTS / "logs/parse").rglob("seg1.log"))
+    assert "settled.dump" in logs and "error" in logs
+    assert (work / RESULTS / "taps.parquet").read_bytes() == taps_before
+
+
+def test_figures_from_stored_tables_start_no_engine(smoke_run, tmp_path):
+    stored = tmp_path / "stored"
+    (stored / RESULTS).mkdir(parents=True)
+    for name in ("taps.parquet", "steps.parquet"):
+        shutil.copy2(smoke_run / RESULTS / name, stored / RESULTS / name)
+    trap = tmp_path / "trap"
+    trap.mkdir()
+    marker = tmp_path / "engine-started"
+    for engine in ("liggghts", "lmp"):
+        stub = trap / engine
+        stub.write_text(f"#!/bin/sh\ntouch {marker}\nexit 1\n")
+        stub.chmod(0o755)
+    snakemake(stored, "figures", "--config", "from_tables=true", env=env_with(trap))
+    assert not marker.exists()
+    for png in (smoke_run / RESULTS / "figures").glob("*.png"):
+        rebuilt = stored / RESULTS / "figures" / png.name
+        assert rebuilt.read_bytes() == png.read_bytes(), png.name
