@@ -40,7 +40,8 @@ report: venv
 figures: venv
 	$(BIN)/snakemake --profile workflow/profiles/default --configfile $(CONFIG) --cores $(CORES) figures
 
-test: venv engine
+# everything: engine, workflow and SLURM tests included (CI runs this via .ci/run)
+test: venv engine slurm-deps
 	$(BIN)/python -m pytest tests
 
 test-quick: venv

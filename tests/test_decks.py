@@ -1,0 +1,58 @@
+"""The committed decks: current with the templates, and only the effects each scene calls for."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from tapcolumn import config as cfg
+from tapcolumn import scene
+from tapcolumn.commands import render_all
+from tapcolumn.render import render_deck
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def test_committed_decks_are_current():
+    study = cfg.load(REPO / "config.yaml")
+    files = render_all(study, REPO / "decks")
+    stale = [str(p.relative_to(REPO)) for p, text in files.items() if not p.exists() or p.read_text() != text]
+    assert not stale, f"stale decks (run `tapcolumn render`): {stale}"
+    assert len(files) == 2 * len(study["scenes"])
+
+
+def commands(deck: str) -> list[str]:
+    return [line.split("#")[0].strip() for line in deck.splitlines() if line.split("#")[0].strip()]
+
+
+@pytest.mark.parametrize("mu", [1e-5, 0.0])
+def test_frictionless_deck_has_no_tangential_history_or_rotation(mu):
+    study = cfg.load(REPO / "config.yaml")
+    sc = cfg.derive_scene({"H": 1.846, "mu": mu}, study)
+    deck = commands(render_deck(scene.deck_parameters(sc, study)))
+    text = "\n".join(deck)
+    assert "tangential history" not in text
+    assert "coefficientFriction" not in text
+    assert "nve/sphere" not in text and re.search(r"^fix\s+integrate all nve$", text, re.M)
+    assert all("tangential off" in line for line in deck if "model hertz" in line)
+    assert "cohesion" not in text and "rolling_friction" not in text
+
+
+def test_frictional_deck_has_tangential_history_and_rotation():
+    study = cfg.load(REPO / "config.yaml")
+    sc = cfg.derive_scene({"H": 1.846, "mu": 0.5}, study)
+    text = "\n".join(commands(render_deck(scene.deck_parameters(sc, study))))
+    hertz = [line for line in text.splitlines() if "model hertz" in line]
+    assert len(hertz) == 4 and all("tangential history" in line for line in hertz)
+    assert "coefficientFriction peratomtypepair 2 0.5 0.5 0.5 0.5" in text
+    assert "nve/sphere" in text
+    assert "cohesion" not in text and "rolling_friction" not in text
+
+
+def test_moving_meshes_only_in_no_default_scene():
+    # the kick protocol is exact in the container frame: no scene pays for moving walls
+    study = cfg.load(REPO / "config.yaml")
+    for path, text in render_all(study, REPO / "decks").items():
+        assert "move/mesh" not in text and "mesh/surface" not in text, path
