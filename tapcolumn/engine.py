@@ -129,6 +129,7 @@ def tap_rows(
         y, x = frame.y[order], frame.x[order]
         gaps = geometry.vertical_gaps(y)
         volume = geometry.column_volume(y, params.H)
+        v_rigid = geometry.rigid_volume(x, y, params.H)
         code = geometry.classify_gaps(gaps, params.H)
         rows.append(
             {
@@ -141,6 +142,8 @@ def tap_rows(
                 "gamma": rec["gamma"],
                 "phi": geometry.packing_fraction(params.N, volume),
                 "V": volume,
+                "phi_rigid": geometry.packing_fraction(params.N, v_rigid),
+                "V_rigid": v_rigid,
                 "n_stacked": geometry.nearest_class_counts(gaps, params.H),
                 "gap_code": code,
                 "on_model": geometry.OTHER not in code,
