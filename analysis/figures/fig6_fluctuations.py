@@ -1,0 +1,146 @@
+"""Fig. 6: volume fluctuations sigma_V^2 vs packing fraction phi, one panel per channel width H.
+
+Reads the steps table.  For every Gamma step (scene, direction, Gamma) each instance's sigma_V^2
+is the variance of its averaged taps pooled over cycles (``analysis.steps.pool_cycles``); a point
+is the mean over instances against their mean phi, its error bar the standard deviation over
+instances (none with one instance).  Frictional red, frictionless blue; down-ramps filled,
+up-ramps open.  Solid black line: the large-N model, sigma_V^2 = N * volume_variance_per_disk
+against phi_of_theta over the whole allowed range 0 < theta < 1/2 (paper eq. 3); dashed grey: the
+exact finite-N canonical variance against the canonical mean phi (both branches of lam_chi), which
+is what an N-disk column in the Edwards ensemble would show.  The arrow marks phi_Smax.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only; never needs a display
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from analysis import bowles_ashwin as ba  # noqa: E402
+from analysis.ensemble_tests import exact_fluctuation_curve  # noqa: E402
+from analysis.steps import fluctuations  # noqa: E402
+
+FRICTION_COLOURS = {True: "red", False: "blue"}
+EXACT_LABEL = "model, exact finite $N$"
+
+
+def _save(fig: plt.Figure, out: Path) -> list[Path]:
+    written = [out.with_suffix(".png"), out.with_suffix(".pdf")]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(written[0], dpi=200)
+    fig.savefig(written[1])
+    plt.close(fig)
+    return written
+
+
+def _large_n_curve(N: int, H: float, num: int = 600) -> tuple[np.ndarray, np.ndarray]:
+    theta = np.linspace(1e-4, 0.5 - 1e-4, num)
+    return np.asarray(ba.phi_of_theta(theta, H)), N * np.asarray(
+        ba.volume_variance_per_disk(theta, H)
+    )
+
+
+def _flag(value: object) -> bool:
+    return str(value).lower() not in ("0", "false", "no", "off")
+
+
+def draw(
+    steps: pd.DataFrame | None = None,
+    taps: pd.DataFrame | None = None,
+    *,
+    out: Path,
+    exact: bool | str = True,
+    **options: object,
+) -> list[Path]:
+    """Draw Fig. 6 from the steps table; write out.png and out.pdf and return their paths.
+
+    ``exact=false`` leaves out the finite-N canonical curve.
+    """
+    if steps is None or steps.empty:
+        raise ValueError("fig6_fluctuations needs a non-empty steps table (--steps)")
+    out = Path(out)
+    points = fluctuations(steps)
+    widths = sorted(points["H"].unique())
+    ncols = min(2, len(widths))
+    nrows = math.ceil(len(widths) / ncols)
+    with plt.rc_context({"font.size": 11, "legend.fontsize": 8.5}):
+        fig, axes = plt.subplots(
+            nrows, ncols, figsize=(4.6 * ncols, 3.6 * nrows), layout="constrained", squeeze=False
+        )
+        for k, (ax, H) in enumerate(zip(axes.flat, widths, strict=False)):
+            at_h = points[points["H"] == H]
+            for (frictional, direction), c in sorted(
+                at_h.groupby(["frictional", "direction"]), key=lambda kv: (not kv[0][0], kv[0][1])
+            ):
+                colour = FRICTION_COLOURS[bool(frictional)]
+                ax.errorbar(
+                    c["phi_mean"],
+                    c["V_var"],
+                    yerr=c["V_var_std"],
+                    ls="",
+                    marker="o",
+                    ms=4.5,
+                    color=colour,
+                    mec=colour,
+                    mfc=colour if direction == "down" else "white",
+                    capsize=1.5,
+                    lw=0.8,
+                    label=f"{'frictional' if frictional else 'frictionless'}, {direction}",
+                )
+            data_hi = float(np.nanmax(at_h["V_var"] + at_h["V_var_std"].fillna(0.0)))
+            curve_hi = 0.0
+            for N in sorted(at_h["N"].unique()):
+                phi, var = _large_n_curve(int(N), float(H))
+                curve_hi = max(curve_hi, float(var.max()))
+                ax.plot(phi, var, color="black", lw=1.2, label="model, large $N$")
+                if _flag(exact):
+                    ex = exact_fluctuation_curve(int(N), float(H))
+                    ax.plot(
+                        ex["phi_mean"],
+                        ex["V_var"],
+                        color="0.45",
+                        lw=1.1,
+                        ls="--",
+                        label=f"model, $N = {int(N)}$",
+                    )
+            lim = ba.phi_limits(float(H))
+            top = 1.15 * max(curve_hi, data_hi)
+            ax.set_ylim(0.0, top)
+            ax.annotate(
+                "",
+                xy=(lim["phi_smax"], 0.0),
+                xytext=(lim["phi_smax"], 0.22 * top),
+                arrowprops={"arrowstyle": "-|>", "color": "green", "lw": 1.2},
+            )
+            ax.plot(
+                [],
+                [],
+                marker=r"$\downarrow$",
+                ms=9,
+                color="green",
+                ls="",
+                label=r"$\phi_{S_{max}}$",
+            )
+            ax.set_xlim(lim["phi_min"] - 0.01, lim["phi_max"] + 0.01)
+            ax.set_xlabel(r"$\phi$")
+            ax.set_ylabel(r"$\sigma_V^2$ ($\sigma^4$)")
+            ax.text(0.03, 0.96, f"({'abcdefgh'[k]}) $H = {H:g}$", transform=ax.transAxes, va="top")
+        for ax in list(axes.flat)[len(widths) :]:
+            ax.set_visible(False)
+        handles, labels = axes.flat[0].get_legend_handles_labels()
+        seen: dict[str, object] = {}
+        for h, lab in zip(handles, labels, strict=True):
+            seen.setdefault(EXACT_LABEL if lab.startswith("model, $N =") else lab, h)
+        # data (frictional first) before the model's lines
+        names = sorted(seen, key=lambda lab: (lab.startswith("model") or "phi" in lab, lab))
+        fig.legend(
+            [seen[n] for n in names], names, loc="outside lower center", ncols=4, frameon=False
+        )
+        return _save(fig, out)
