@@ -86,7 +86,10 @@ def _figure(args: argparse.Namespace) -> int:
         if path is not None:
             tables[key] = read_table(path)
     options = dict(o.split("=", 1) for o in args.option)
-    written = module.draw(**tables, out=args.out, **options)
+    try:
+        written = module.draw(**tables, out=args.out, **options)
+    except (ValueError, KeyError) as exc:
+        raise TapcolumnError(f"figure {args.name}: {exc}") from None
     for path in written:
         print(path)
     return 0

@@ -109,6 +109,8 @@ def test_kill_and_resume_gives_the_uninterrupted_tables(smoke_run, tmp_path):
     proc.wait()
     assert not (tmp_path / target).exists(), "run finished before the kill; nothing was tested"
     del second
+    # a SIGKILLed Snakemake leaves its lock behind; the user's one extra step is --unlock
+    snakemake(tmp_path, "--unlock", target)
     snakemake(tmp_path, target)
     resumed = pd.read_parquet(tmp_path / target)
     reference = pd.read_parquet(smoke_run / target)

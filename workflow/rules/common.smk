@@ -76,6 +76,16 @@ FIGURES = [
 if STUDY["steady"]["widths"]:
     FIGURES += ["fig5_histograms", "flat_measure"]
 
+def figure_options(figure: str) -> str:
+    """Protocol facts a figure cannot read from the tables (e.g. the steady transient)."""
+    steady = f"--option transient={STUDY['steady']['transient']}"
+    if figure == "fig5_histograms":
+        return steady + f" --option H={STUDY['steady']['widths'][0]}"
+    if figure == "flat_measure":
+        return steady
+    return ""
+
+
 ALL_TARGETS = [f"{RESULTS}/taps.parquet", f"{RESULTS}/steps.parquet"] + [
     f"{RESULTS}/figures/{name}.png" for name in FIGURES
 ]

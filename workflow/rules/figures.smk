@@ -30,9 +30,11 @@ rule table_figure:
         RESULTS + "/logs/figures/{figure}.log",
     wildcard_constraints:
         figure="fig3_phi_gamma|fig4_scaled|fig5_histograms|fig6_fluctuations|flat_measure",
+    params:
+        options=lambda wc: figure_options(wc.figure),
     shell:
         "tapcolumn figure {wildcards.figure} --taps {input.taps} --steps {input.steps}"
-        " --out {RESULTS}/figures/{wildcards.figure} 2> {log}"
+        " --out {RESULTS}/figures/{wildcards.figure} {params.options} 2> {log}"
 
 
 rule figures:

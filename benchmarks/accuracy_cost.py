@@ -1,0 +1,196 @@
+"""What accuracy costs in time: stiffness, time step and settling threshold vs error in phi and CPU.
+
+For each setting (Young's modulus E, dt as a fraction of the Hertz collision time at the largest
+impact speed, settling threshold) and each scene (H = 1.846 and 1.28, both frictions) and Gamma,
+one chain is poured and tapped: `--transient` taps discarded, `--taps` recorded. Recorded per row:
+mean phi and its standard error, mean rigid-limit phi (overlaps removed geometrically), largest
+settled overlap, distinct packings and lag-1 autocorrelation of phi, engine seconds per tap.
+
+The reference is the rigid limit: for each (scene, Gamma) mean phi is fitted linearly in
+E^(-2/5) over the stiffness sweep (Hertz: overlap ~ (m v^2 / E)^(2/5)), and the intercept is
+phi_inf; each setting's error is its mean phi minus phi_inf.
+
+    .venv/bin/python benchmarks/accuracy_cost.py            # the study (~20 min on one core)
+    .venv/bin/python benchmarks/accuracy_cost.py --quick    # a 2-minute smoke of the script
+
+Writes results/benchmarks/accuracy_cost.{parquet,csv,md,png} and a copy of the table to
+benchmarks/accuracy_cost.csv (committed: tests check the presets against it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+
+from tapcolumn import config as cfg  # noqa: E402
+from tapcolumn import engine, scene  # noqa: E402
+
+OUT = REPO / "results" / "benchmarks"
+STORED = REPO / "benchmarks" / "accuracy_cost.csv"
+
+BASE = {"dt_fraction": 0.05, "settle_ke": 1e-8, "settle_check_steps": 1000, "settle_budget": 200.0}
+STIFFNESS = [3e6, 1e7, 3e7, 1e8, 4e8]
+EXTRA = [
+    {"youngs_modulus": 1e8, "dt_fraction": 0.02},
+    {"youngs_modulus": 1e8, "dt_fraction": 0.1},
+    {"youngs_modulus": 1e8, "settle_ke": 1e-6},
+    {"youngs_modulus": 1e8, "settle_ke": 1e-10},
+]
+SCENES = [(1.846, 0.5), (1.846, 1e-5), (1.28, 0.5), (1.28, 1e-5)]
+
+
+def settings(quick: bool) -> list[dict[str, float]]:
+    grid = [{**BASE, "youngs_modulus": e} for e in STIFFNESS]
+    grid += [{**BASE, **extra} for extra in EXTRA]
+    if quick:
+        grid = [{**BASE, "youngs_modulus": e} for e in (1e7, 1e8)]
+    return grid
+
+
+def setting_name(s: dict[str, float]) -> str:
+    return f"E{s['youngs_modulus']:.0e}_dt{s['dt_fraction']:g}_ke{s['settle_ke']:.0e}"
+
+
+def run_chain(h: float, mu: float, gamma: float, setting: dict, n_taps: int, seed: int) -> dict:
+    study = cfg.load(REPO / "config.yaml")
+    study["presets"]["study"] = dict(setting)
+    sc = cfg.derive_scene({"H": h, "mu": mu}, study)
+    params = scene.deck_parameters(sc, study, seed=seed, preset_name="study", gamma_max=20.0)
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.process_time()
+        table = engine.run_segment(params, [gamma] * n_taps, Path(tmp))
+        wall_cpu = time.process_time() - t0
+    return {"table": table, "params": params, "python_cpu": wall_cpu}
+
+
+def summarise(table: pd.DataFrame, transient: int) -> dict[str, float]:
+    kept = table.iloc[transient:]
+    phi = kept.phi.to_numpy()
+    n = len(phi)
+    ac = float(np.corrcoef(phi[:-1], phi[1:])[0, 1]) if n > 2 and phi.std() > 0 else math.nan
+    return {
+        "n": n,
+        "phi_mean": float(phi.mean()),
+        "phi_sem": float(phi.std(ddof=1) / math.sqrt(n)) if n > 1 else math.nan,
+        "phi_rigid_mean": float(kept.phi_rigid.mean()),
+        "phi_rigid_sem": float(kept.phi_rigid.std(ddof=1) / math.sqrt(n)) if n > 1 else math.nan,
+        "max_settled_overlap": float(np.maximum(kept.pair_overlap, kept.wall_overlap).max()),
+        "n_distinct": int(kept.V_rigid.round(3).nunique()),
+        "phi_autocorr1": ac,
+        "cpu_per_tap": float(table.cpu_seconds.mean()),
+        "steps_per_tap": float(table.steps.mean()),
+    }
+
+
+def rigid_limit(rows: pd.DataFrame, column: str) -> pd.DataFrame:
+    """phi_inf per (H, mu, gamma): linear fit of `column` in E^(-2/5) over the stiffness sweep."""
+    sweep = rows[(rows.dt_fraction == BASE["dt_fraction"]) & (rows.settle_ke == BASE["settle_ke"])]
+    out = []
+    for key, grp in sweep.groupby(["H", "mu", "gamma"]):
+        x = grp.youngs_modulus.to_numpy() ** -0.4
+        y = grp[column].to_numpy()
+        if len(grp) >= 2:
+            slope, intercept = np.polyfit(x, y, 1)
+        else:
+            slope, intercept = math.nan, float(y[0])
+        out.append({"H": key[0], "mu": key[1], "gamma": key[2], f"{column}_inf": intercept,
+                    f"{column}_slope": slope})
+    return pd.DataFrame(out)
+
+
+def pareto(points: pd.DataFrame) -> pd.Series:
+    """True where no other setting is both cheaper and more accurate."""
+    best = []
+    for _, row in points.iterrows():
+        dominated = (
+            (points.cpu_per_tap <= row.cpu_per_tap)
+            & (points.abs_error <= row.abs_error)
+            & ((points.cpu_per_tap < row.cpu_per_tap) | (points.abs_error < row.abs_error))
+        ).any()
+        best.append(not dominated)
+    return pd.Series(best, index=points.index)
+
+
+def plot(summary: pd.DataFrame, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    for _, row in summary.iterrows():
+        ax.scatter(row.cpu_per_tap, row.abs_error, c="C3" if row.pareto else "C0", s=30)
+        ax.annotate(row.setting, (row.cpu_per_tap, row.abs_error), fontsize=6,
+                    xytext=(3, 3), textcoords="offset points")
+    front = summary[summary.pareto].sort_values("cpu_per_tap")
+    ax.plot(front.cpu_per_tap, front.abs_error, "C3-", lw=1, label="Pareto front")
+    ax.axhline(0.002, color="grey", ls=":", label=r"$|\Delta\phi| = 0.002$")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("engine seconds per tap")
+    ax.set_ylabel(r"mean $|\phi - \phi_\infty|$ over scenes and $\Gamma$")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--gammas", type=float, nargs="+", default=[3.0, 10.0])
+    ap.add_argument("--taps", type=int, default=14)
+    ap.add_argument("--transient", type=int, default=2)
+    args = ap.parse_args(argv)
+    scenes = SCENES[:2] if args.quick else SCENES
+    taps = 6 if args.quick else args.taps
+    rows = []
+    for setting in settings(args.quick):
+        for h, mu in scenes:
+            for gamma in args.gammas:
+                res = run_chain(h, mu, gamma, setting, taps, seed=11)
+                stats = summarise(res["table"], args.transient)
+                rows.append({"setting": setting_name(setting), **setting, "H": h, "mu": mu,
+                             "gamma": gamma, "dt": res["params"].dt, **stats})
+                print(f"{rows[-1]['setting']} H={h} mu={mu} G={gamma}: phi {stats['phi_mean']:.4f}"
+                      f" rigid {stats['phi_rigid_mean']:.4f} {stats['cpu_per_tap']:.2f} s/tap",
+                      flush=True)
+    table = pd.DataFrame(rows)
+    for col in ("phi_mean", "phi_rigid_mean"):
+        table = table.merge(rigid_limit(table, col), on=["H", "mu", "gamma"], how="left")
+    table["error"] = table.phi_mean - table.phi_mean_inf
+    table["error_rigid"] = table.phi_rigid_mean - table.phi_mean_inf
+    summary = (
+        table.assign(abs_error=table.error.abs(), abs_error_rigid=table.error_rigid.abs())
+        .groupby(["setting", "youngs_modulus", "dt_fraction", "settle_ke"], as_index=False)
+        .agg(abs_error=("abs_error", "mean"), abs_error_rigid=("abs_error_rigid", "mean"),
+             max_abs_error=("abs_error", "max"), cpu_per_tap=("cpu_per_tap", "mean"),
+             max_settled_overlap=("max_settled_overlap", "max"))
+    )
+    summary["pareto"] = pareto(summary)
+    OUT.mkdir(parents=True, exist_ok=True)
+    table.to_parquet(OUT / "accuracy_cost.parquet", index=False)
+    table.to_csv(OUT / "accuracy_cost.csv", index=False)
+    summary.to_csv(OUT / "accuracy_cost_summary.csv", index=False)
+    if not args.quick:
+        table.to_csv(STORED, index=False)
+        summary.to_csv(STORED.with_name("accuracy_cost_summary.csv"), index=False)
+    md = summary.sort_values("cpu_per_tap").to_markdown(index=False, floatfmt=".4g")
+    (OUT / "accuracy_cost.md").write_text(md + "\n")
+    plot(summary, OUT / "accuracy_cost.png")
+    print(md)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
