@@ -69,20 +69,24 @@ def pair_overlap(x: NDArray[np.float64], y: NDArray[np.float64]) -> float:
     return float(max((1.0 - dist).max(initial=0.0), 0.0))
 
 
-def rigid_volume(x: NDArray[np.float64], y: NDArray[np.float64], h: float) -> float:
-    """Volume of the same packing with the soft-contact overlaps removed geometrically.
+def rigid_gaps(x: NDArray[np.float64], y: NDArray[np.float64], h: float) -> NDArray[np.float64]:
+    """Vertical gaps of the same packing with the soft-contact overlaps removed geometrically.
 
     Disks pressed into a wall are put back on it (x clamped to [1/2, H - 1/2]); each pair closer
     than touching is moved apart along y to exactly touch, sqrt(1 - dx^2); pairs not in contact
-    keep their gap. A frictionless on-model packing maps onto its exact model volume.
+    keep their gap. A frictionless packing maps onto exact model gaps (zigzag or stacked).
     """
     order = np.argsort(y)
     xs = np.clip(np.asarray(x, dtype=np.float64)[order], 0.5, h - 0.5)
     gaps = np.diff(np.asarray(y, dtype=np.float64)[order])
     dx = np.abs(np.diff(xs))
     touching = np.hypot(dx, gaps) < 1.0
-    rigid = np.where(touching, np.sqrt(np.clip(1.0 - dx**2, 0.0, None)), gaps)
-    return float(h * (1.0 + rigid.sum()))
+    return np.where(touching, np.sqrt(np.clip(1.0 - dx**2, 0.0, None)), gaps)
+
+
+def rigid_volume(x: NDArray[np.float64], y: NDArray[np.float64], h: float) -> float:
+    """V = H (1 + sum of the overlap-free gaps), the rigid-limit volume of a settled packing."""
+    return float(h * (1.0 + rigid_gaps(x, y, h).sum()))
 
 
 def order_preserved(ids: NDArray[np.int64], y: NDArray[np.float64]) -> bool:

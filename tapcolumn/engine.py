@@ -24,11 +24,11 @@ import numpy as np
 import pandas as pd
 
 from analysis import dumps, geometry
+from tapcolumn import engines
 from tapcolumn.errors import DumpError, EngineError
 from tapcolumn.render import write_deck
 from tapcolumn.scene import DeckParameters
 
-ENGINE_BINARY = {"liggghts": "liggghts"}
 SETTLED_OVERLAP_BOUND = 0.1  # sigma: a settled disk deeper than this in a wall or neighbour is unphysical
 PROGRESS_SECONDS = 10.0
 OUTPUTS = ("taps.parquet", "final.restart", "settled.dump", "log.liggghts", "in.tap")
@@ -39,13 +39,8 @@ _LOOP_RE = re.compile(r"^Loop time of (\S+) on")
 
 
 def find_engine(engine: str = "liggghts") -> str:
-    binary = shutil.which(ENGINE_BINARY.get(engine, engine))
-    if binary is None:
-        raise EngineError(
-            f"{engine}: engine not found on PATH (install it with `make engine`, "
-            "i.e. apt-get install liggghts)"
-        )
-    return binary
+    """Executable of `engine` (tapcolumn/engines.py knows where each engine lives)."""
+    return engines.find(engine)
 
 
 def _tail(path: Path, lines: int = 6) -> str:
@@ -127,8 +122,9 @@ def tap_rows(
     for rec, frame in zip(records, frames, strict=True):
         order = np.argsort(frame.y, kind="stable")
         y, x = frame.y[order], frame.x[order]
-        gaps = geometry.vertical_gaps(y)
         volume = geometry.column_volume(y, params.H)
+        # classify the contact network, not the soft-contact overlaps: gaps with overlaps removed
+        gaps = geometry.rigid_gaps(x, y, params.H)
         v_rigid = geometry.rigid_volume(x, y, params.H)
         code = geometry.classify_gaps(gaps, params.H)
         rows.append(
@@ -245,7 +241,7 @@ def run_segment(
         raise EngineError(f"scene {params.name}: a segment needs at least one tap")
     if any((not math.isfinite(g)) or g < 0 for g in gammas):
         raise EngineError(f"scene {params.name}: gamma must be finite and >= 0")
-    binary = find_engine(engine)
+    find_engine(engine)  # a missing engine fails here, before any scratch directory
     if restart_in is not None:
         restart_in = Path(restart_in).resolve()
         if not restart_in.is_file() or restart_in.stat().st_size == 0:
@@ -265,7 +261,7 @@ def run_segment(
         screen = scratch / "screen.txt"
         context = f"scene {params.name}, taps {first_tap}-{first_tap + len(gammas) - 1}"
         returncode = _run_with_progress(
-            ["stdbuf", "-o0", binary, "-in", "in.tap", "-log", "log.liggghts"],
+            engines.command(engine, "in.tap", "log.liggghts"),
             scratch,
             screen,
             len(gammas),
