@@ -1,0 +1,101 @@
+"""The engines tapcolumn can run, and how to start each one.
+
+Everything engine-specific about *starting* a run lives here: which executable to look for,
+where else it may be, its command line and the environment it needs. The decks themselves are
+rendered from templates/<engine>/ by tapcolumn.render; the log and dump they write are the same
+for every engine, so tapcolumn.engine parses them without knowing which engine ran.
+
+* liggghts: LIGGGHTS 3.8.0, Debian package `liggghts` (`make engine`).
+* lammps: LAMMPS from the PyPI wheel `lammps[mpi]` pinned in requirements.txt (`make venv`).
+  Debian's `lammps` (2021) lacks `damping coeff_restitution` and cannot run the decks. The
+  wheel's `lmp` in the venv's bin/ is a Python launcher that puts the `mpich` wheel's libmpi on
+  LD_LIBRARY_PATH and then runs the real binary as a child process. `command` skips the launcher
+  and runs the real binary itself, so that killing the engine process kills the engine (a
+  killed launcher would leave its child running).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import sysconfig
+from dataclasses import dataclass
+from importlib import metadata
+from pathlib import Path
+
+from tapcolumn.errors import EngineError
+
+
+@dataclass(frozen=True)
+class Engine:
+    name: str
+    executable: str  # looked up on PATH, then in this interpreter's scripts directory
+    flags: tuple[str, ...]  # added to every command line
+    install: str  # how to get it, for the error message
+
+
+ENGINES = {
+    "liggghts": Engine("liggghts", "liggghts", (), "`make engine`, i.e. apt-get install liggghts"),
+    "lammps": Engine(
+        "lammps", "lmp", ("-nocite",), "`make venv`, i.e. pip install -r requirements.txt"
+    ),
+}
+
+
+def spec(engine: str) -> Engine:
+    """The table entry of `engine`; an unknown name is taken as the name of an executable."""
+    return ENGINES.get(engine, Engine(engine, engine, (), "put it on PATH"))
+
+
+def find(engine: str = "liggghts") -> str:
+    """Path of an executable that runs `engine` as it is (EngineError when there is none)."""
+    e = spec(engine)
+    binary = shutil.which(e.executable)
+    if binary is None:
+        local = Path(sysconfig.get_path("scripts")) / e.executable
+        if local.is_file() and os.access(local, os.X_OK):
+            binary = str(local)
+    if binary is None:
+        raise EngineError(f"{engine}: engine not found on PATH (install it with {e.install})")
+    return binary
+
+
+def _wheel_file(dist: str, suffix: str) -> Path | None:
+    """A file of an installed distribution whose path ends with `suffix`, if there is one."""
+    try:
+        files = metadata.files(dist) or []
+    except metadata.PackageNotFoundError:
+        return None
+    for f in files:
+        if str(f).endswith(suffix):
+            path = Path(str(f.locate()))
+            if path.exists():
+                return path.resolve()
+    return None
+
+
+def _lammps_wheel_binary(launcher: str) -> tuple[str, dict[str, str]] | None:
+    """The wheel's real lmp and its LD_LIBRARY_PATH, when `launcher` is the wheel's launcher."""
+    scripts = Path(sysconfig.get_path("scripts")).resolve()
+    if Path(launcher).resolve() != scripts / "lmp":
+        return None  # some other lmp (a system build, a test's stub): run it as it is
+    real = _wheel_file("lammps", "lammps/lmp")
+    libmpi = _wheel_file("mpich", "libmpi.so.12") or _wheel_file("mpich", "libmpi.so")
+    if real is None or libmpi is None:
+        return None
+    path = os.pathsep.join(p for p in (str(libmpi.parent), os.environ.get("LD_LIBRARY_PATH")) if p)
+    return str(real), {"LD_LIBRARY_PATH": path}
+
+
+def command(engine: str, deck: str, log: str) -> list[str]:
+    """Command line running `deck` with `engine`, writing its log to `log`, screen unbuffered.
+
+    Environment variables the engine needs go in front through env(1), so the caller starts the
+    command like any other and a kill reaches the engine process itself.
+    """
+    binary = find(engine)
+    prefix: list[str] = []
+    if spec(engine).name == "lammps" and (direct := _lammps_wheel_binary(binary)):
+        binary, env = direct
+        prefix = ["env", *(f"{k}={v}" for k, v in env.items())]
+    return [*prefix, "stdbuf", "-o0", binary, *spec(engine).flags, "-in", deck, "-log", log]
