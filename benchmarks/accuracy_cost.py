@@ -2,9 +2,12 @@
 
 For each setting (Young's modulus E, dt as a fraction of the Hertz collision time at the largest
 impact speed, settling threshold) and each scene (H = 1.846 and 1.28, both frictions) and Gamma,
-one chain is poured and tapped: `--transient` taps discarded, `--taps` recorded. Recorded per row:
-mean phi and its standard error, mean rigid-limit phi (overlaps removed geometrically), largest
-settled overlap, distinct packings and lag-1 autocorrelation of phi, engine seconds per tap.
+`--chains` independent pours are tapped (`--transient` taps discarded, `--taps` recorded each):
+deterministic taps lock a chain into one packing or a 2-cycle, so the standard error of mean phi
+comes from the spread of the chain means, not from taps within a chain. Recorded per row: mean phi
+and its standard error, mean rigid-limit phi (overlaps removed geometrically) and its standard
+error, the overlap bias phi - phi_rigid (exact per tap), largest settled overlap, distinct
+packings and lag-1 autocorrelation within chains, engine seconds and steps per tap.
 
 The reference is the rigid limit: for each (scene, Gamma) mean phi is fitted linearly in
 E^(-2/5) over the stiffness sweep (Hertz: overlap ~ (m v^2 / E)^(2/5)), and the intercept is
@@ -73,22 +76,36 @@ def run_chain(h: float, mu: float, gamma: float, setting: dict, n_taps: int, see
     return {"table": table, "params": params, "python_cpu": wall_cpu}
 
 
-def summarise(table: pd.DataFrame, transient: int) -> dict[str, float]:
-    kept = table.iloc[transient:]
-    phi = kept.phi.to_numpy()
-    n = len(phi)
-    ac = float(np.corrcoef(phi[:-1], phi[1:])[0, 1]) if n > 2 and phi.std() > 0 else math.nan
+def _lag1(phi: np.ndarray) -> float:
+    if len(phi) < 3 or phi.std() == 0:
+        return math.nan
+    return float(np.corrcoef(phi[:-1], phi[1:])[0, 1])
+
+
+def summarise(tables: list[pd.DataFrame], transient: int) -> dict[str, float]:
+    """Statistics over independent chains: s.e.m. from the spread of the chain means."""
+    kept = [t.iloc[transient:] for t in tables]
+    allk = pd.concat(kept)
+    k = len(kept)
+
+    def sem(col: str) -> float:
+        means = np.array([t[col].mean() for t in kept])
+        return float(means.std(ddof=1) / math.sqrt(k)) if k > 1 else math.nan
+
+    every = pd.concat(tables)
     return {
-        "n": n,
-        "phi_mean": float(phi.mean()),
-        "phi_sem": float(phi.std(ddof=1) / math.sqrt(n)) if n > 1 else math.nan,
-        "phi_rigid_mean": float(kept.phi_rigid.mean()),
-        "phi_rigid_sem": float(kept.phi_rigid.std(ddof=1) / math.sqrt(n)) if n > 1 else math.nan,
-        "max_settled_overlap": float(np.maximum(kept.pair_overlap, kept.wall_overlap).max()),
-        "n_distinct": int(kept.V_rigid.round(3).nunique()),
-        "phi_autocorr1": ac,
-        "cpu_per_tap": float(table.cpu_seconds.mean()),
-        "steps_per_tap": float(table.steps.mean()),
+        "chains": k,
+        "n": len(allk),
+        "phi_mean": float(allk.phi.mean()),
+        "phi_sem": sem("phi"),
+        "phi_rigid_mean": float(allk.phi_rigid.mean()),
+        "phi_rigid_sem": sem("phi_rigid"),
+        "overlap_bias": float((allk.phi - allk.phi_rigid).mean()),
+        "max_settled_overlap": float(np.maximum(allk.pair_overlap, allk.wall_overlap).max()),
+        "n_distinct": float(np.mean([t.V_rigid.round(3).nunique() for t in kept])),
+        "phi_autocorr1": float(np.nanmean([_lag1(t.phi.to_numpy()) for t in kept] + [np.nan])),
+        "cpu_per_tap": float(every.cpu_seconds.mean()),
+        "steps_per_tap": float(every.steps.mean()),
     }
 
 
@@ -149,32 +166,36 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--gammas", type=float, nargs="+", default=[3.0, 10.0])
-    ap.add_argument("--taps", type=int, default=14)
-    ap.add_argument("--transient", type=int, default=2)
+    ap.add_argument("--chains", type=int, default=3, help="independent pours per cell")
+    ap.add_argument("--taps", type=int, default=4, help="taps per chain, transient included")
+    ap.add_argument("--transient", type=int, default=1)
     args = ap.parse_args(argv)
     scenes = SCENES[:2] if args.quick else SCENES
-    taps = 6 if args.quick else args.taps
+    chains = 2 if args.quick else args.chains
     rows = []
     for setting in settings(args.quick):
         for h, mu in scenes:
             for gamma in args.gammas:
-                res = run_chain(h, mu, gamma, setting, taps, seed=11)
-                stats = summarise(res["table"], args.transient)
+                runs = [
+                    run_chain(h, mu, gamma, setting, args.taps, seed=101 + c) for c in range(chains)
+                ]
+                stats = summarise([r["table"] for r in runs], args.transient)
                 rows.append({"setting": setting_name(setting), **setting, "H": h, "mu": mu,
-                             "gamma": gamma, "dt": res["params"].dt, **stats})
+                             "gamma": gamma, "dt": runs[0]["params"].dt, **stats})
                 print(f"{rows[-1]['setting']} H={h} mu={mu} G={gamma}: phi {stats['phi_mean']:.4f}"
                       f" rigid {stats['phi_rigid_mean']:.4f} {stats['cpu_per_tap']:.2f} s/tap",
                       flush=True)
     table = pd.DataFrame(rows)
     for col in ("phi_mean", "phi_rigid_mean"):
         table = table.merge(rigid_limit(table, col), on=["H", "mu", "gamma"], how="left")
-    table["error"] = table.phi_mean - table.phi_mean_inf
-    table["error_rigid"] = table.phi_rigid_mean - table.phi_mean_inf
+    table["error"] = table.phi_mean - table.phi_rigid_mean_inf
+    table["error_rigid"] = table.phi_rigid_mean - table.phi_rigid_mean_inf
     summary = (
         table.assign(abs_error=table.error.abs(), abs_error_rigid=table.error_rigid.abs())
         .groupby(["setting", "youngs_modulus", "dt_fraction", "settle_ke"], as_index=False)
         .agg(abs_error=("abs_error", "mean"), abs_error_rigid=("abs_error_rigid", "mean"),
-             max_abs_error=("abs_error", "max"), cpu_per_tap=("cpu_per_tap", "mean"),
+             max_abs_error=("abs_error", "max"), overlap_bias=("overlap_bias", "mean"),
+             phi_sem=("phi_rigid_sem", "mean"), cpu_per_tap=("cpu_per_tap", "mean"),
              max_settled_overlap=("max_settled_overlap", "max"))
     )
     summary["pareto"] = pareto(summary)
