@@ -52,6 +52,8 @@ def _setup_tap(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, required=True, help="output directory")
     p.add_argument("--restart", type=Path, help="continue from this restart file")
     p.add_argument("--preset", help="accuracy preset (default: the config's)")
+    p.add_argument("--dt", type=float, help="time step (default: the preset's dt_fraction x the "
+                   "Hertz collision time); refused above 0.2 x the collision time")
     p.add_argument("--config", type=Path, default=DEFAULT_CONFIG, help="material and presets")
     p.add_argument("--monitor-overlap", type=int, default=0, metavar="STEPS",
                    help="record the largest overlap every STEPS steps (costly; 0 = off)")
@@ -70,7 +72,7 @@ def _tap(args: argparse.Namespace) -> int:
     config = cfg.load(args.config)
     sc = scene_from_flags(args, config)
     params = scene.deck_parameters(
-        sc, config, seed=args.seed, preset_name=args.preset, gamma_max=args.gamma
+        sc, config, seed=args.seed, preset_name=args.preset, gamma_max=args.gamma, dt=args.dt
     )
     params.monitor_overlap_every = args.monitor_overlap
     table = engine.run_segment(

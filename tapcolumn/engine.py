@@ -8,6 +8,7 @@ invariant never leaves a half-written result that looks finished.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 import re
@@ -25,9 +26,9 @@ import pandas as pd
 
 from analysis import dumps, geometry
 from tapcolumn import engines
-from tapcolumn.errors import DumpError, EngineError
+from tapcolumn.errors import DumpError, EngineError, TapcolumnError
 from tapcolumn.render import write_deck
-from tapcolumn.scene import DeckParameters
+from tapcolumn.scene import DeckParameters, check_segment_time_step
 
 SETTLED_OVERLAP_BOUND = 0.1  # sigma: a settled disk deeper than this in a wall or neighbour is unphysical
 PROGRESS_SECONDS = 10.0
@@ -52,16 +53,96 @@ def _tail(path: Path, lines: int = 6) -> str:
     return " | ".join(keep)
 
 
-def _engine_failure(screen: Path, returncode: int, context: str) -> EngineError:
+def _engine_failure(
+    screen: Path, returncode: int, context: str, restart: Path | None = None
+) -> TapcolumnError:
     text = screen.read_text(errors="replace") if screen.exists() else ""
     for line in text.splitlines():
         if line.startswith("TAPCOLUMN_ERROR"):
             return EngineError(f"{context}: {line.removeprefix('TAPCOLUMN_ERROR').strip()}")
     for line in text.splitlines():
         if line.startswith("ERROR"):
+            if restart is not None and "read_restart" in line:
+                # LIGGGHTS' messages for a damaged restart ("Smallint setting ... not
+                # compatible", "Did not assign all atoms") do not say which file it was
+                return DumpError(
+                    f"{restart}: the engine cannot read this restart file (truncated or "
+                    f"corrupted?): {line.strip()}"
+                )
             return EngineError(f"{context}: engine error: {line.strip()}")
     how = f"killed by signal {-returncode}" if returncode < 0 else f"exit status {returncode}"
-    return EngineError(f"{context}: engine stopped ({how}); last output: {_tail(screen)}")
+    log = screen.parent / "log.liggghts"  # the engine's own log also echoes the commands
+    source = log if log.is_file() and log.stat().st_size > 0 else screen
+    return EngineError(
+        f"{context}: engine stopped ({how}); last lines of {source.name}: {_tail(source)}"
+    )
+
+
+RESTART_SIGNATURE = {"liggghts": b"Version LIGGGHTS"}  # in the first bytes of a restart file
+
+
+def _sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def restart_record(path: Path) -> Path:
+    """Where the size and sha256 of restart file `path` are recorded: `<path>.check`."""
+    return path.with_name(path.name + ".check")
+
+
+def record_restart(path: Path) -> Path:
+    """Record a restart file's size and sha256 as it is written, for `validate_restart`."""
+    record = restart_record(path)
+    record.write_text(f"{path.stat().st_size} {_sha256(path)}\n")
+    return record
+
+
+def validate_restart(path: Path, engine: str = "liggghts") -> Path:
+    """The restart file `path` (resolved) if the engine can be given it; else DumpError naming it.
+
+    LIGGGHTS 3.8 restarts have no footer: the engine reads a file with its last bytes cut off,
+    or with bytes overwritten, without complaint, and stops with errors that do not name the
+    file on heavier damage. So the runner records every restart's size and sha256 next to it
+    (`<restart>.check`) and checks them here, before any engine starts. A restart without a
+    record (written by hand or by an older runner) is only checked for the engine's header.
+    """
+    path = Path(path).resolve()
+    if not path.is_file() or path.stat().st_size == 0:
+        raise DumpError(f"{path}: restart file is missing or empty")
+    size = path.stat().st_size
+    record = restart_record(path)
+    if record.is_file():
+        try:
+            text_size, want_sha = record.read_text().split()
+            want_size = int(text_size)
+        except ValueError:
+            raise DumpError(
+                f"{record}: malformed restart record (expected '<bytes> <sha256>')"
+            ) from None
+        if size < want_size:
+            raise DumpError(
+                f"{path}: restart file is truncated ({size} of the {want_size} bytes recorded in "
+                f"{record.name} when it was written)"
+            )
+        if size != want_size or _sha256(path) != want_sha:
+            raise DumpError(
+                f"{path}: restart file is corrupted ({size} bytes; its sha256 differs from the one "
+                f"recorded in {record.name} when it was written)"
+            )
+        return path
+    signature = RESTART_SIGNATURE.get(engine)
+    if signature is not None:
+        with open(path, "rb") as fh:
+            head = fh.read(256)
+        if signature not in head:
+            raise DumpError(
+                f"{path}: not a {engine} restart file (no {signature.decode()!r} header)"
+            )
+    return path
 
 
 def parse_log(log: Path) -> tuple[int, list[dict[str, float]]]:
@@ -161,6 +242,16 @@ def tap_rows(
     return table
 
 
+def any_pair_overlap(x: Sequence[float], y: Sequence[float]) -> float:
+    """Largest overlap 1 - |r_i - r_j| over all pairs of disks (sigma), 0 when none touch."""
+    pos = np.column_stack([np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)])
+    if len(pos) < 2:
+        return 0.0
+    dist = np.hypot(*(pos[:, None, :] - pos[None, :, :]).transpose(2, 0, 1))
+    upper = dist[np.triu_indices(len(pos), k=1)]
+    return float(max((1.0 - upper).max(), 0.0))
+
+
 def check_invariants(params: DeckParameters, table: pd.DataFrame) -> None:
     """Stop with one line naming scene, tap, invariant and value at the first violation."""
     for row in table.itertuples():
@@ -168,7 +259,9 @@ def check_invariants(params: DeckParameters, table: pd.DataFrame) -> None:
         values = np.concatenate([row.heights, row.xs, [row.V, row.ke_max]])
         if not np.isfinite(values).all():
             raise EngineError(f"{where}: invariant 'finite' violated (non-finite position or energy)")
-        worst = max(row.pair_overlap, row.wall_overlap)
+        # any two disks, not only vertical neighbours: near H = 1 + sqrt(3/4) compressed zigzags
+        # bring next-nearest neighbours into contact
+        worst = max(row.pair_overlap, row.wall_overlap, any_pair_overlap(row.xs, row.heights))
         if worst > SETTLED_OVERLAP_BOUND:
             raise EngineError(
                 f"{where}: invariant 'overlap < {SETTLED_OVERLAP_BOUND}' violated "
@@ -241,11 +334,10 @@ def run_segment(
         raise EngineError(f"scene {params.name}: a segment needs at least one tap")
     if any((not math.isfinite(g)) or g < 0 for g in gammas):
         raise EngineError(f"scene {params.name}: gamma must be finite and >= 0")
+    check_segment_time_step(params, gammas)  # jittered taps may be harder than the deck's dt
     find_engine(engine)  # a missing engine fails here, before any scratch directory
     if restart_in is not None:
-        restart_in = Path(restart_in).resolve()
-        if not restart_in.is_file() or restart_in.stat().st_size == 0:
-            raise DumpError(f"{restart_in}: restart file is missing or empty")
+        restart_in = validate_restart(restart_in, engine)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     scratch = Path(tempfile.mkdtemp(prefix=".segment-", dir=out_dir))
@@ -269,11 +361,13 @@ def run_segment(
         )
         text = screen.read_text(errors="replace")
         if returncode != 0 or "TAPCOLUMN_ERROR" in text or "TAPCOLUMN_DONE" not in text:
-            raise _engine_failure(screen, returncode, context)
+            raise _engine_failure(screen, returncode, context, restart_in)
         table = parse_run_dir(seg, scratch)
         if len(table) != len(gammas):
             raise EngineError(f"{context}: engine recorded {len(table)} of {len(gammas)} taps")
         table.to_parquet(scratch / "taps.parquet", index=False)
+        record = record_restart(scratch / "final.restart")
+        os.replace(record, out_dir / record.name)
         # taps.parquet last: its presence marks the segment finished
         for name in OUTPUTS[::-1]:
             os.replace(scratch / name, out_dir / name)

@@ -7,6 +7,7 @@ of one scene encode the same physics by construction.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -92,14 +93,74 @@ def pour_positions(h: float, n: int, seed: int) -> list[tuple[float, float]]:
     return [(float(x), float(y)) for x, y in zip(xs, ys, strict=True)]
 
 
+def _round_down(x: float, digits: int = 6) -> float:
+    """x to `digits` significant digits, rounded towards zero (x > 0)."""
+    out = float(f"{x:.{digits}g}")
+    if out > x:
+        out = float(f"{out - 10.0 ** (math.floor(math.log10(out)) - digits + 1):.{digits}g}")
+    return out
+
+
+def deck_time_step(dt: float, bound: float) -> float:
+    """dt as the deck writes it (6 significant digits), never rounded up past the bound."""
+    out = float(f"{dt:.6g}")
+    return _round_down(dt) if out > bound else out
+
+
+def check_time_step(
+    dt: float, t_c: float, *, where: str, mass: float, speed: float, gamma: float, note: str = ""
+) -> None:
+    """Refuse a time step above STABILITY_FRACTION x the Hertz collision time, printing the bound.
+
+    t_c is contact.shortest_collision_time for the disk mass and the largest impact speed; the
+    bound is printed rounded down, so a time step copied from the message is accepted.
+    """
+    if not (isinstance(dt, int | float) and math.isfinite(dt) and dt > 0):
+        raise TapcolumnError(f"{where}: dt = {dt!r} is out of range: must be a number > 0")
+    bound = contact.STABILITY_FRACTION * t_c
+    if dt > bound:
+        raise TapcolumnError(
+            f"{where}: dt = {dt:.6g} exceeds the stability bound {_round_down(bound):.6g} "
+            f"(0.2 x Hertz collision time {t_c:.4g} for disk mass {mass:.4g} at impact speed "
+            f"{speed:.4g}, Gamma = {gamma:g}{note})"
+        )
+
+
+def check_segment_time_step(params: DeckParameters, gammas: Sequence[float]) -> None:
+    """Refuse taps harder than the ones the deck's time step was chosen for (e.g. jittered Gamma).
+
+    params.dt was checked at params.impact_speed; a Gamma whose impact speed is larger has a
+    shorter collision time, and the same dt may then exceed 0.2 of it.
+    """
+    gamma = max(gammas)
+    speed = contact.largest_impact_speed(gamma, params.gravity)
+    if speed <= params.impact_speed:
+        return
+    t_c = contact.shortest_collision_time(params.mass, params.youngs, params.poisson, speed)
+    check_time_step(
+        params.dt,
+        t_c,
+        where=f"scene {params.name}",
+        mass=params.mass,
+        speed=speed,
+        gamma=gamma,
+        note=f"; the time step was chosen for impact speeds up to {params.impact_speed:.4g}",
+    )
+
+
 def deck_parameters(
     scene: dict[str, Any],
     config: dict[str, Any],
     seed: int = 1,
     preset_name: str | None = None,
     gamma_max: float | None = None,
+    dt: float | None = None,
 ) -> DeckParameters:
-    """All deck numbers of one scene under one accuracy preset."""
+    """All deck numbers of one scene under one accuracy preset.
+
+    The time step is the preset's dt_fraction x the Hertz collision time at the largest impact
+    speed, or `dt` when the user gives one; either is refused above the stability bound.
+    """
     preset_name = preset_name or config["preset"]
     try:
         preset = config["presets"][preset_name]
@@ -113,12 +174,14 @@ def deck_parameters(
     t_c = contact.shortest_collision_time(
         mass, preset["youngs_modulus"], material["poisson_ratio"], speed
     )
-    dt = preset["dt_fraction"] * t_c
-    if dt > contact.STABILITY_FRACTION * t_c:
-        raise TapcolumnError(
-            f"preset {preset_name}: dt = {dt:.3g} exceeds the stability bound "
-            f"{contact.STABILITY_FRACTION * t_c:.3g} (0.2 x Hertz collision time at v = {speed:.3g})"
-        )
+    if dt is None:
+        fraction = preset["dt_fraction"]
+        dt = fraction * t_c
+        where = f"scene {scene['name']}, preset {preset_name} (dt_fraction {fraction:g})"
+        check_time_step(dt, t_c, where=where, mass=mass, speed=speed, gamma=gmax)
+    else:  # a time step the user gave: the same bound applies
+        check_time_step(dt, t_c, where=f"scene {scene['name']}", mass=mass, speed=speed, gamma=gmax)
+        fraction = float(f"{dt / t_c:.6g}")
     check_steps = preset["settle_check_steps"]
     max_checks = max(1, math.ceil(preset["settle_budget"] / (check_steps * dt)))
     n = scene["N"]
@@ -136,8 +199,8 @@ def deck_parameters(
         density=scene["density"],
         mass=mass,
         gravity=material["gravity"],
-        dt=float(f"{dt:.6g}"),
-        dt_fraction=preset["dt_fraction"],
+        dt=deck_time_step(dt, contact.STABILITY_FRACTION * t_c),
+        dt_fraction=fraction,
         collision_time=t_c,
         impact_speed=speed,
         settle_ke=preset["settle_ke"],
