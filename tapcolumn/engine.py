@@ -44,6 +44,20 @@ def find_engine(engine: str = "liggghts") -> str:
     return engines.find(engine)
 
 
+# Variables of a parallel launcher. Every Snakemake SLURM job runs its rule inside an srun
+# step; an MPI-linked engine (Debian's LIGGGHTS uses Open MPI) that sees SLURM_STEP_* takes
+# itself for a rank launched by srun and, without a PMI server for it (MpiDefault=none, or no
+# PMIx), aborts in MPI_Init. The engine is always one serial process: run it as an MPI singleton.
+LAUNCHER_ENV_PREFIXES = ("SLURM_", "PMI_", "PMIX_")
+
+
+def engine_environment() -> dict[str, str]:
+    """The environment of an engine process: ours, minus the launcher's, one OpenMP thread."""
+    env = {k: v for k, v in os.environ.items() if not k.startswith(LAUNCHER_ENV_PREFIXES)}
+    env["OMP_NUM_THREADS"] = "1"
+    return env
+
+
 def _tail(path: Path, lines: int = 6) -> str:
     try:
         text = path.read_text(errors="replace").splitlines()
@@ -300,7 +314,7 @@ def _run_with_progress(cmd: list[str], cwd: Path, screen: Path, total: int, labe
             stdout=out,
             stderr=subprocess.STDOUT,
             stdin=subprocess.DEVNULL,
-            env={**os.environ, "OMP_NUM_THREADS": "1"},
+            env=engine_environment(),
         )
         reported = -1
         try:

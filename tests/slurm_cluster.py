@@ -497,6 +497,18 @@ def _wait_munge(cluster: SlurmCluster, sock: Path, timeout: float) -> None:
     raise SlurmStartupError(f"munged not answering after {timeout:.0f} s\n{cluster.log_tails()}")
 
 
+def _with_interpreter_bin(path: str, cluster: SlurmCluster | None) -> str:
+    """PATH with ``sys.executable``'s directory, behind ``cluster``'s wrappers if any."""
+    parts = [p for p in path.split(os.pathsep) if p]
+    bindir = str(Path(sys.executable).parent)
+    if bindir in parts:
+        return path
+    wrappers = str(cluster.workdir / "bin") if cluster is not None else None
+    at = parts.index(wrappers) + 1 if wrappers in parts else 0
+    parts.insert(at, bindir)
+    return os.pathsep.join(parts)
+
+
 def run_snakemake(
     cluster: SlurmCluster | None,
     workdir: Path,
@@ -505,8 +517,14 @@ def run_snakemake(
 ) -> subprocess.CompletedProcess:
     """Run snakemake (this interpreter's) in ``workdir`` with ``args``; against
     ``cluster``'s environment if given, else the plain environment. Output is captured
-    (stdout+stderr merged into ``.stdout``); a hang becomes a SlurmHarnessError."""
+    (stdout+stderr merged into ``.stdout``); a hang becomes a SlurmHarnessError.
+
+    This interpreter's bin directory goes on PATH (after the cluster's client wrappers), so
+    the console scripts installed with it (``tapcolumn``) resolve in snakemake's shell
+    commands, locally and inside SLURM jobs, which inherit this environment (the plugin
+    submits with ``sbatch --export=ALL``)."""
     env = dict(cluster.env) if cluster is not None else dict(os.environ)
+    env["PATH"] = _with_interpreter_bin(env.get("PATH", ""), cluster)
     cmd = [sys.executable, "-m", "snakemake", *args]
     # own session, so a timeout can kill snakemake together with its sbatch/srun children
     proc = subprocess.Popen(

@@ -1,18 +1,21 @@
 """Cluster submission through a real single-node SLURM (issue 9).
 
-The workflow runs through ``--executor slurm`` with the project's SLURM profile
-(workflow/profiles/slurm) against the harness in tests/slurm_cluster.py. To run the
-project workflow the same way, add a test that calls ``snakemake_slurm(slurm_cluster,
-workdir, "--snakefile", <repo>/Snakefile, "--configfile", <repo>/config/smoke.yaml, ...)``
-and compares with ``snakemake_local(...)``.
+Workflows run through ``--executor slurm`` with the project's SLURM profile
+(workflow/profiles/slurm) against the harness in tests/slurm_cluster.py: first a tiny
+Snakefile (the plumbing), then the project workflow on config/smoke.yaml (engine segments,
+parse jobs and tables as SLURM jobs), each compared with a local run of the same workflow.
 """
 
 from __future__ import annotations
 
 import re
+import shutil
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import pandas as pd
 import pytest
+import yaml
 from slurm_cluster import SlurmCluster, run_snakemake
 
 REPO = Path(__file__).resolve().parents[1]
@@ -71,9 +74,9 @@ def snakemake_slurm(cluster: SlurmCluster, workdir: Path, *args: str, timeout=RU
     )
 
 
-def snakemake_local(workdir: Path, *args: str, timeout=RUN_TIMEOUT):
-    """The same workflow run locally, one core, for comparison."""
-    return run_snakemake(None, workdir, ["--cores", "1", *args], timeout=timeout)
+def snakemake_local(workdir: Path, *args: str, cores: int = 1, timeout=RUN_TIMEOUT):
+    """The same workflow run locally, for comparison."""
+    return run_snakemake(None, workdir, ["--cores", str(cores), *args], timeout=timeout)
 
 
 def completed_slurm_jobs(cluster: SlurmCluster, workdir: Path, stdout: str) -> list[dict]:
@@ -137,3 +140,108 @@ def test_workflow_runs_through_slurm(slurm_cluster: SlurmCluster, tmp_path: Path
     boom_log = remote / ".snakemake" / "slurm_logs" / "rule_boom" / f"{boom[0]['JobId']}.log"
     assert "Error in rule boom" in boom_log.read_text()
     assert not (remote / "out" / "boom.txt").exists()  # incomplete output removed
+
+
+# --- the project workflow (Snakefile + config/smoke.yaml) through SLURM ------------------
+
+SMOKE = REPO / "config" / "smoke.yaml"
+SMOKE_TAPS = "results/smoke/taps.parquet"
+# (scene, kind, instance, segment) of every engine segment of config/smoke.yaml: two
+# scenes, each a two-segment ramp and a one-segment steady state at Gamma = 5
+SMOKE_SEGMENTS = [
+    (scene, kind, 0, segment)
+    for scene in ("H1.846_N24_mu0.5", "H1.846_N24_mu1e-05")
+    for kind, segment in (("ramp", 0), ("ramp", 1), ("steady-G5", 0))
+]
+# the plugin's sbatch --comment: rule_<rule>_wildcards_<wildcard values joined by "_">
+SMOKE_SLURM_COMMENTS = sorted(
+    [
+        f"rule_{rule}_wildcards_{scene}_{kind}_{instance}_{segment}"
+        for rule in ("simulate_segment", "parse_segment")
+        for scene, kind, instance, segment in SMOKE_SEGMENTS
+    ]
+    + ["rule_tables"]
+)
+FAILING_SEGMENT = "results/smoke/chains/H1.846_N24_mu0.5/ramp/i0/seg0"
+PROJECT_TARGETS = (SMOKE_TAPS,)
+
+
+def project(workdir: Path, config: Path = SMOKE) -> tuple[str, ...]:
+    """Arguments that run the project workflow on ``config`` in ``workdir`` (``--configfile``
+    takes several values, so it must not come last: it would swallow the targets)."""
+    return (
+        "--configfile",
+        str(config),
+        "--snakefile",
+        str(REPO / "Snakefile"),
+        "--directory",
+        str(workdir),
+    )
+
+
+def unsettled_config(path: Path) -> Path:
+    """config/smoke.yaml under a preset whose settling budget (1000 steps) cannot settle the
+    pour: every engine segment stops within seconds with a one-line error (exit 2)."""
+    config = yaml.safe_load(SMOKE.read_text())
+    fast = {"youngs_modulus": 1.0e7, "dt_fraction": 0.05, "settle_ke": 1.0e-8}
+    config["presets"] = {"unsettled": {**fast, "settle_check_steps": 1000, "settle_budget": 1.0e-3}}
+    config["preset"] = "unsettled"
+    path.write_text(yaml.safe_dump(config, sort_keys=False))
+    return path
+
+
+@pytest.mark.slurm
+@pytest.mark.workflow
+def test_project_workflow_runs_through_slurm(slurm_cluster: SlurmCluster, tmp_path: Path) -> None:
+    if shutil.which("liggghts") is None:
+        pytest.fail("liggghts not on PATH: install it with `make engine`", pytrace=False)
+    remote, local, failing = (tmp_path / d for d in ("on_slurm", "local", "failing"))
+    for d in (remote, local, failing):
+        d.mkdir()
+    unsettled = unsettled_config(tmp_path / "unsettled.yaml")
+
+    # The three runs at once: a SLURM run spends most of its time waiting for the next
+    # status check, which the local reference and the failing run fill.
+    with ThreadPoolExecutor(max_workers=3) as pool:
+        on_slurm = pool.submit(
+            snakemake_slurm, slurm_cluster, remote, *project(remote), *PROJECT_TARGETS
+        )
+        reference = pool.submit(snakemake_local, local, *project(local), *PROJECT_TARGETS, cores=2)
+        failure = pool.submit(
+            snakemake_slurm,
+            slurm_cluster,
+            failing,
+            *project(failing, unsettled),
+            f"{FAILING_SEGMENT}/taps.parquet",
+        )
+        res, res_local, res_fail = on_slurm.result(), reference.result(), failure.result()
+    assert res.returncode == 0, res.stdout[-6000:] + slurm_cluster.log_tails()
+    assert res_local.returncode == 0, res_local.stdout[-6000:]
+
+    # (a) every engine segment, parse and tables job was one COMPLETED SLURM job
+    jobs = completed_slurm_jobs(slurm_cluster, remote, res.stdout)
+    assert sorted(j["Comment"] for j in jobs) == SMOKE_SLURM_COMMENTS, jobs
+    logs = sorted((remote / ".snakemake" / "slurm_logs").rglob("*.log"))
+    assert sorted(p.stem for p in logs) == sorted(j["JobId"] for j in jobs)
+
+    # (b) the same taps table as the local run of the same config, to the byte
+    taps = pd.read_parquet(remote / SMOKE_TAPS)
+    pd.testing.assert_frame_equal(taps, pd.read_parquet(local / SMOKE_TAPS))
+    assert len(taps) == 2 * (6 * 3 + 1 + 6)  # per scene: ramp 6 steps x 3 taps, steady 1 + 6
+    assert (remote / SMOKE_TAPS).read_bytes() == (local / SMOKE_TAPS).read_bytes()
+
+    # (c) an engine failure inside a SLURM job: snakemake exits non-zero naming the rule,
+    # SLURM records the job FAILED, and the rule's log ends in the engine's one-line error
+    assert res_fail.returncode != 0, res_fail.stdout[-6000:]
+    assert "Error in rule simulate_segment" in res_fail.stdout, res_fail.stdout[-6000:]
+    failed = slurm_cluster.jobs(workdir=failing)
+    comment = "rule_simulate_segment_wildcards_H1.846_N24_mu0.5_ramp_0_0"
+    assert [j["Comment"] for j in failed] == [comment], failed
+    assert failed[0]["JobState"] == "FAILED" and failed[0]["ExitCode"] != "0:0", failed
+    assert f"SLURM-job '{failed[0]['JobId']}' failed" in res_fail.stdout, res_fail.stdout[-6000:]
+    log = failing / "results/smoke/logs/simulate/H1.846_N24_mu0.5/ramp/i0/seg0.log"
+    lines = log.read_text().strip().splitlines()
+    errors = [line for line in lines if "error" in line]
+    assert errors == lines[-1:], lines  # one error line, the last (progress lines may precede)
+    assert errors[0].startswith("tapcolumn segment: error:") and "not settled" in errors[0]
+    assert not (failing / FAILING_SEGMENT / "taps.parquet").exists()

@@ -9,6 +9,9 @@ from snakemake.utils import validate
 from tapcolumn import config as tc_config
 from tapcolumn import protocol as tc_protocol
 
+# run on the submit host: cost independent of the study (tables and table figures load every tap)
+localrules: all, figures, fig2_analytic
+
 # `from_tables: true` (command line only) rebuilds figures from stored tables: no engine rule
 FROM_TABLES = bool(config.pop("from_tables", False))
 try:
