@@ -60,19 +60,26 @@ class DeckParameters:
     overlap_file: str = "overlaps.txt"
     monitor_overlap_every: int = 0
     first_tap: int = 0
+    # optional movie (figures only): every disk every movie_every steps of the taps to movie.dump
+    movie_every: int = 0
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
 
 
-def engine_restitution(target: float) -> float:
-    """Restitution coefficient handed to the engine for a target effective restitution.
+def engine_restitution(params: "DeckParameters") -> float:
+    """Restitution coefficient handed to the engine for the target effective restitution.
 
-    The Hertz model with LIGGGHTS' damping law gives exactly e for continuous time (checked by
-    integrating the contact ODE); the time-discretised value is measured by the calibration
-    tests (tests/test_engine_calibration.py), so no correction is applied here.
+    The Hertz law with this damping gives exactly e in continuous time, but velocity-Verlet
+    evaluates the damping with half-step velocities, which lowers e_eff by about
+    0.16 dt / t_c(v) - more at faster impacts (measured: 0.0515-0.0556 for input 0.058 at the
+    fast preset). The input is the one whose discrete e_eff over impact speeds 0.1-40, for base
+    and pair impacts, is centred on the target (tapcolumn/calibration.py replays the engine's
+    arithmetic; tests/test_engine_physics.py checks the engine against it).
     """
-    return target
+    from tapcolumn.calibration import centred_restitution_input
+
+    return round(centred_restitution_input(params.restitution, params), 6)
 
 
 def gamma_ceiling(config: dict[str, Any]) -> float:
@@ -185,7 +192,7 @@ def deck_parameters(
     check_steps = preset["settle_check_steps"]
     max_checks = max(1, math.ceil(preset["settle_budget"] / (check_steps * dt)))
     n = scene["N"]
-    return DeckParameters(
+    params = DeckParameters(
         name=scene["name"],
         preset=preset_name,
         H=scene["H"],
@@ -193,7 +200,7 @@ def deck_parameters(
         mu=scene["mu"],
         frictional=scene["frictional"],
         restitution=scene["restitution"],
-        restitution_input=engine_restitution(scene["restitution"]),
+        restitution_input=scene["restitution"],  # replaced by the calibrated input below
         youngs=preset["youngs_modulus"],
         poisson=material["poisson_ratio"],
         density=scene["density"],
@@ -214,3 +221,5 @@ def deck_parameters(
         box_yhi=round(RADIUS + 0.05 + POUR_SPACING * n + 1.0, 6),
         pour_positions=pour_positions(scene["H"], n, seed),
     )
+    params.restitution_input = engine_restitution(params)
+    return params
