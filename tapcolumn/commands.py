@@ -270,3 +270,55 @@ def _tables(args: argparse.Namespace) -> int:
     write_table_atomic(timings, args.timings)
     print(f"{args.taps}: {len(taps)} taps; {args.steps}: {len(steps)} steps", file=sys.stderr)
     return 0
+
+
+def _setup_movie(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", type=Path, required=True, help="config file of the study")
+    p.add_argument("--scene", required=True, help="scene name, e.g. H1.846_N24_mu0.5")
+    p.add_argument("--restart", type=Path, help="settled state to tap (default: a fresh pour)")
+    p.add_argument("--gamma", type=float, default=5.0, help="tap intensity (default 5)")
+    p.add_argument(
+        "--every",
+        type=int,
+        default=0,
+        metavar="STEPS",
+        help="dump every STEPS steps (default 0: 40 frames per flight)",
+    )
+    p.add_argument("--out", type=Path, required=True, help="directory (writes movie.dump there)")
+
+
+def movie_every(params: Any, gamma: float, frames_per_flight: int = 40) -> int:
+    """Dump interval giving about `frames_per_flight` frames during the flight 2 v0 / g."""
+    flight_steps = 2.0 * gamma / params.gravity / params.dt
+    return max(1, round(flight_steps / frames_per_flight))
+
+
+@command("movie", _setup_movie)
+def _movie(args: argparse.Namespace) -> int:
+    """One tap of a scene with every disk dumped every few steps (DIR/movie.dump), for movies."""
+    from tapcolumn import engine, scene
+
+    if not (args.gamma >= 0 and math.isfinite(args.gamma)):
+        raise TapcolumnError(f"--gamma = {args.gamma} is out of range: must be >= 0")
+    if args.every < 0:
+        raise TapcolumnError(f"--every = {args.every} is out of range: must be >= 0")
+    config = cfg.load(args.config)
+    sc = cfg.scene_by_name(config, args.scene)
+    # the config's time step (its Gamma ceiling), as the chain the restart comes from used
+    params = scene.deck_parameters(sc, config, seed=config["protocol"]["seed"])
+    params.movie_every = args.every or movie_every(params, args.gamma)
+    table = engine.run_segment(
+        params,
+        [args.gamma],
+        args.out,
+        restart_in=args.restart,
+        engine=config["engine"],
+        progress_label=f"{args.scene} movie tap",
+    )
+    print(
+        f"{args.out}/{engine.MOVIE_FILE}: one tap at Gamma = {args.gamma:g} of {args.scene}, "
+        f"every {params.movie_every} steps, {int(table.steps.iloc[0])} steps, "
+        f"phi {table.phi.iloc[0]:.4f}",
+        file=sys.stderr,
+    )
+    return 0

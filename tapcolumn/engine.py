@@ -33,6 +33,7 @@ from tapcolumn.scene import DeckParameters, check_segment_time_step
 SETTLED_OVERLAP_BOUND = 0.1  # sigma: a settled disk deeper than this in a wall or neighbour is unphysical
 PROGRESS_SECONDS = 10.0
 OUTPUTS = ("taps.parquet", "final.restart", "settled.dump", "log.liggghts", "in.tap")
+MOVIE_FILE = "movie.dump"  # written only when DeckParameters.movie_every > 0 (figures only)
 
 _TAP_RE = re.compile(r"^TAPCOLUMN_TAP (\S+) (\S+) (\S+) (\S+) (\S+) (\S+)\s*$")
 _START_RE = re.compile(r"^TAPCOLUMN_START (\d+)")
@@ -380,6 +381,10 @@ def run_segment(
         if len(table) != len(gammas):
             raise EngineError(f"{context}: engine recorded {len(table)} of {len(gammas)} taps")
         table.to_parquet(scratch / "taps.parquet", index=False)
+        if seg.movie_every > 0:
+            if not (scratch / MOVIE_FILE).is_file():
+                raise EngineError(f"{context}: movie_every > 0 but the deck wrote no {MOVIE_FILE}")
+            os.replace(scratch / MOVIE_FILE, out_dir / MOVIE_FILE)
         record = record_restart(scratch / "final.restart")
         os.replace(record, out_dir / record.name)
         # taps.parquet last: its presence marks the segment finished

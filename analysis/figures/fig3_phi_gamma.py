@@ -101,7 +101,7 @@ def draw(
             [handles[i] for i in order],
             [labels[i] for i in order],
             loc="outside lower center",
-            ncols=4,
+            ncols=2 * ncols,  # four entries do not fit under a single panel
             frameon=False,
         )
         return _save(fig, out)

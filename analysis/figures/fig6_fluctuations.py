@@ -141,6 +141,10 @@ def draw(
         # data (frictional first) before the model's lines
         names = sorted(seen, key=lambda lab: (lab.startswith("model") or "phi" in lab, lab))
         fig.legend(
-            [seen[n] for n in names], names, loc="outside lower center", ncols=4, frameon=False
+            [seen[n] for n in names],
+            names,
+            loc="outside lower center",
+            ncols=2 * ncols,  # four entries do not fit under a single panel
+            frameon=False,
         )
         return _save(fig, out)

@@ -71,6 +71,7 @@ def previous_restart(wildcards):
 
 
 FIGURES = [
+    "fig1_columns",
     "fig2_analytic",
     "fig3_phi_gamma",
     "fig4_scaled",
@@ -89,9 +90,22 @@ def figure_options(figure: str) -> str:
     return ""
 
 
-ALL_TARGETS = [f"{RESULTS}/taps.parquet", f"{RESULTS}/steps.parquet"] + [
-    f"{RESULTS}/figures/{name}.png" for name in FIGURES
-]
+# the animation: one tap at MOVIE_GAMMA of the first scene, from its first ramp segment's restart
+MOVIE_GAMMA = 5.0
+MOVIE_SCENE = STUDY["scenes"][0]["name"]
+MOVIE_RESTART = f"{RESULTS}/chains/{MOVIE_SCENE}/{tc_protocol.RAMP}/i0/seg0/final.restart"
+MOVIE_DIR = f"{RESULTS}/movie"
+# engine-made, so absent when rebuilding from tables; cheap (~10 s at the fast preset): default
+MOVIE = [f"{RESULTS}/figures/tap_movie.gif", f"{MOVIE_DIR}/tap_movie_frames.png"]
+# the config and the steps table as report entries
+REPORT_TABLES = [f"{RESULTS}/report/config.yaml", f"{RESULTS}/report/steps.csv"]
+
+ALL_TARGETS = (
+    [f"{RESULTS}/taps.parquet", f"{RESULTS}/steps.parquet"]
+    + [f"{RESULTS}/figures/{name}.png" for name in FIGURES]
+    + REPORT_TABLES
+    + ([] if FROM_TABLES else MOVIE)
+)
 
 
 wildcard_constraints:

@@ -45,3 +45,26 @@ if not FROM_TABLES:
             "tapcolumn parse-segment --config {params.config} --scene {wildcards.scene}"
             " --kind {wildcards.kind} --instance {wildcards.instance} --segment {wildcards.segment}"
             " --dir $(dirname {input.dump}) --out {output} 2> {log}"
+
+    # The animation's tap (rule tap_movie, figures.smk): one tap with every disk dumped.
+    rule movie_tap:
+        input:
+            restart=MOVIE_RESTART,
+        output:
+            dump=MOVIE_DIR + "/movie.dump",
+            taps=MOVIE_DIR + "/taps.parquet",
+            engine_log=MOVIE_DIR + "/log.liggghts",
+        log:
+            RESULTS + "/logs/simulate/movie_tap.log",
+        params:
+            config=SNAPSHOT,
+            scene=MOVIE_SCENE,
+            gamma=MOVIE_GAMMA,
+        threads: 1
+        resources:
+            mem_mb=500,
+            runtime=10,
+        shell:
+            "tapcolumn movie --config {params.config} --scene {params.scene}"
+            " --gamma {params.gamma} --restart {input.restart}"
+            " --out $(dirname {output.dump}) 2> {log}"
