@@ -136,4 +136,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # run as `python -m tapcolumn.cli`: use the importable module so that the engine commands,
+    # which register into `tapcolumn.cli`, are found
+    from tapcolumn.cli import main as package_main
+
+    sys.exit(package_main())

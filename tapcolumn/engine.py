@@ -12,6 +12,7 @@ import hashlib
 import math
 import os
 import re
+import resource
 import shutil
 import subprocess
 import sys
@@ -161,14 +162,23 @@ def validate_restart(path: Path, engine: str = "liggghts") -> Path:
 
 
 def parse_log(log: Path) -> tuple[int, list[dict[str, float]]]:
-    """Start step and the per-tap records (with summed engine loop time) of a LIGGGHTS log."""
+    """Start step and the per-tap records of an engine log.
+
+    cpu_seconds of a tap is its summed engine loop time (wall clock), converted to CPU seconds
+    with the engine process's own CPU time (the TAPCOLUMN_CPU line the runner appends), so a
+    loaded machine does not inflate it.
+    """
     start_step = -1
     records: list[dict[str, float]] = []
-    loop_time = 0.0
+    loop_time = total_loop = 0.0
+    engine_cpu = math.nan
     with open(log, errors="replace") as fh:
         for line in fh:
             if m := _LOOP_RE.match(line):
                 loop_time += float(m.group(1))
+                total_loop += float(m.group(1))
+            elif line.startswith("TAPCOLUMN_CPU "):
+                engine_cpu = float(line.split()[1])
             elif m := _START_RE.match(line):
                 start_step = int(m.group(1))
                 loop_time = 0.0
@@ -188,6 +198,10 @@ def parse_log(log: Path) -> tuple[int, list[dict[str, float]]]:
                 loop_time = 0.0
     if start_step < 0:
         raise DumpError(f"{log}: no TAPCOLUMN_START line (engine log truncated?)")
+    if math.isfinite(engine_cpu) and total_loop > 0:
+        scale = min(1.0, engine_cpu / total_loop)  # start-up CPU is not any tap's
+        for rec in records:
+            rec["cpu_seconds"] *= scale
     return start_step, records
 
 
@@ -306,6 +320,11 @@ def parse_run_dir(params: DeckParameters, run_dir: Path) -> pd.DataFrame:
     )
 
 
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def _run_with_progress(cmd: list[str], cwd: Path, screen: Path, total: int, label: str) -> int:
     """Run the engine, reporting taps done / total on stderr (the rule's log) as they finish."""
     with open(screen, "w") as out:
@@ -367,6 +386,7 @@ def run_segment(
         write_deck(seg, scratch / "in.tap", engine)
         screen = scratch / "screen.txt"
         context = f"scene {params.name}, taps {first_tap}-{first_tap + len(gammas) - 1}"
+        cpu_before = _children_cpu()
         returncode = _run_with_progress(
             engines.command(engine, "in.tap", "log.liggghts"),
             scratch,
@@ -374,6 +394,9 @@ def run_segment(
             len(gammas),
             progress_label or context,
         )
+        with open(scratch / "log.liggghts", "a") as log:
+            # the engine's own CPU time; parse_log turns its loop (wall) times into CPU seconds
+            log.write(f"TAPCOLUMN_CPU {_children_cpu() - cpu_before:.6f}\n")
         text = screen.read_text(errors="replace")
         if returncode != 0 or "TAPCOLUMN_ERROR" in text or "TAPCOLUMN_DONE" not in text:
             raise _engine_failure(screen, returncode, context, restart_in)

@@ -1,0 +1,7 @@
+"""`python -m tapcolumn` is the `tapcolumn` command."""
+
+import sys
+
+from tapcolumn.cli import main
+
+sys.exit(main())
