@@ -60,6 +60,16 @@ def all_rows():
     ]
 
 
+def total_taps() -> int:
+    return sum(
+        len(tc_protocol.schedule(kind, STUDY)) for _, kind, _, _ in chains()
+    )
+
+
+# the assembled tables hold every tap (list columns included): ~2.3 GB per million taps measured
+TABLE_MEM_MB = 1000 + 3 * total_taps() // 1000
+
+
 def previous_restart(wildcards):
     seg = int(wildcards.segment)
     if seg == 0:

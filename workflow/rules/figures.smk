@@ -46,6 +46,9 @@ for _figure in TABLE_FIGURES:
         params:
             figure=_figure,
             options=figure_options(_figure),
+        resources:
+            mem_mb=TABLE_MEM_MB,
+            runtime=30,
         shell:
             "tapcolumn figure {params.figure} --taps {input.taps} --steps {input.steps}"
             " --out {RESULTS}/figures/{params.figure} {params.options} 2> {log}"

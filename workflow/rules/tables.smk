@@ -16,7 +16,7 @@ if not FROM_TABLES:
             config=SNAPSHOT,
         threads: 1
         resources:
-            mem_mb=2000,
+            mem_mb=TABLE_MEM_MB,
             runtime=30,
         shell:
             "tapcolumn tables --config {params.config} --results {RESULTS}"
