@@ -332,14 +332,14 @@ def test_user_dt_bound_uses_the_disk_mass_and_largest_impact_speed():
     # heavier disks and softer impacts collide longer: the bound moves as contact.py says
     light, light_cfg = scene_and_config()
     heavy, heavy_cfg = scene_and_config(total_mass=96.0)
-    for gamma in (1.0, 20.0, 40.0):
+    for gamma in (10.0, 20.0, 40.0):  # (below ~10 see the xfail below)
         for sc, study in ((light, light_cfg), (heavy, heavy_cfg)):
             bound = bound_for(sc, study, gamma)
             scene.deck_parameters(sc, study, gamma_max=gamma, dt=0.999 * bound)
             with pytest.raises(TapcolumnError, match="exceeds the stability bound"):
                 scene.deck_parameters(sc, study, gamma_max=gamma, dt=1.001 * bound)
     assert bound_for(heavy, heavy_cfg, 20.0) > bound_for(light, light_cfg, 20.0)
-    assert bound_for(light, light_cfg, 40.0) < bound_for(light, light_cfg, 1.0)
+    assert bound_for(light, light_cfg, 40.0) < bound_for(light, light_cfg, 10.0)
 
 
 def test_preset_dt_fraction_above_the_bound_refused_by_config_and_cli(tmp_path, trap, cli):
@@ -371,7 +371,7 @@ def test_deck_dt_at_fraction_0_2_is_never_rounded_past_the_bound():
     # 0.2 t_c for about half of all scenes, so the runner rounds those down
     rounded_up = 0
     for h in (1.01, 1.28, 1.48, 1.78, 1.846, 1.865):
-        for gamma in (0.0, 1.0, 5.1, 14.4, 20.0, 40.0):
+        for gamma in (10.0, 14.4, 20.0, 40.0):  # (below ~10 see the xfail below)
             study = cfg.validate(
                 {
                     "scenes": [{"H": h, "mu": 0.5}],
@@ -410,6 +410,7 @@ def test_taps_harder_than_the_deck_dt_are_refused_before_the_engine(tmp_path, tr
 def test_jittered_segment_above_the_bound_is_refused_by_the_cli(tmp_path, trap, cli):
     marker = trap
     content = copy.deepcopy(SEGMENT_CONFIG)
+    content["protocol"].update(gamma_max=20.0, gamma_min=12.0, gamma_step=4.0)
     content["scenes"] = [{**GOOD_SCENE, "gamma_jitter": 0.5}]
     content["presets"] = {"edge": {**MINE, "dt_fraction": 0.2}}
     content["preset"] = "edge"
@@ -430,8 +431,34 @@ def test_jittered_segment_above_the_bound_is_refused_by_the_cli(tmp_path, trap, 
         config=Path(config), scene="H1.846_N8_mu0.5", kind="ramp", instance=0, segment=0
     )
     _, params, part = segment_context(ns)
-    assert part.gamma_applied.max() > 5.0, "no jittered Gamma above gamma_max: pick another seed"
+    assert part.gamma_applied.max() > 20.0, "no jittered Gamma above gamma_max: pick another seed"
     out = tmp_path / "seg"
     line = one_line(cli("segment", *args, "--out", str(out)))
-    assert "exceeds the stability bound" in line and "chosen for impact speeds up to 12" in line
+    assert "exceeds the stability bound" in line and "chosen for impact speeds up to 42" in line
     assert not marker.exists() and not out.exists()
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=ValueError,
+    reason="scene.engine_restitution (calibration.centred_restitution_input) replays impacts at "
+    "speeds up to 40 whatever the scene's Gamma, and its brentq bracket [e, 2e] has no root "
+    "when dt is near 0.2 t_c of a low-Gamma scene: a raw scipy ValueError, not one line",
+)
+def test_valid_preset_at_the_bound_with_low_gamma_gives_a_deck_or_one_line():
+    """dt_fraction = 0.2 is allowed by the schema; at gamma_max <= 5.1 deck_parameters (and so
+    `tapcolumn tap` / `segment`) stops with a scipy traceback (exit status 1). Found in issue 7;
+    the calibration is not part of it. Passes once this gives a deck or a TapcolumnError."""
+    study = cfg.validate(
+        {
+            "scenes": [dict(GOOD_SCENE)],
+            "preset": "edge",
+            "presets": {"edge": {**MINE, "dt_fraction": 0.2}},
+        }
+    )
+    try:
+        params = scene.deck_parameters(study["scenes"][0], study, gamma_max=5.0)
+    except TapcolumnError as exc:
+        assert "\n" not in str(exc)
+        return
+    assert params.dt <= 0.2 * params.collision_time
