@@ -11,8 +11,10 @@ from __future__ import annotations
 import hashlib
 import math
 import os
+import ctypes
 import re
 import resource
+import signal
 import shutil
 import subprocess
 import sys
@@ -33,6 +35,8 @@ from tapcolumn.scene import DeckParameters, check_segment_time_step
 
 SETTLED_OVERLAP_BOUND = 0.1  # sigma: a settled disk deeper than this in a wall or neighbour is unphysical
 PROGRESS_SECONDS = 10.0
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
+LIGGGHTS_MIN_RESTITUTION = 0.05  # LIGGGHTS 3.8 refuses coefficientRestitution <= 0.05
 OUTPUTS = ("taps.parquet", "final.restart", "settled.dump", "log.liggghts", "in.tap")
 MOVIE_FILE = "movie.dump"  # written only when DeckParameters.movie_every > 0 (figures only)
 
@@ -320,6 +324,15 @@ def parse_run_dir(params: DeckParameters, run_dir: Path) -> pd.DataFrame:
     )
 
 
+def _die_with_parent() -> None:
+    """In the engine's process: get SIGKILL when the runner dies, so no engine is orphaned."""
+    try:
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    except OSError:  # not Linux: an orphan is possible, nothing else changes
+        pass
+
+
 def _children_cpu() -> float:
     usage = resource.getrusage(resource.RUSAGE_CHILDREN)
     return usage.ru_utime + usage.ru_stime
@@ -330,6 +343,7 @@ def _run_with_progress(cmd: list[str], cwd: Path, screen: Path, total: int, labe
     with open(screen, "w") as out:
         proc = subprocess.Popen(
             cmd,
+            preexec_fn=_die_with_parent,
             cwd=cwd,
             stdout=out,
             stderr=subprocess.STDOUT,
@@ -370,6 +384,12 @@ def run_segment(
         raise EngineError(f"scene {params.name}: gamma must be finite and >= 0")
     check_segment_time_step(params, gammas)  # jittered taps may be harder than the deck's dt
     find_engine(engine)  # a missing engine fails here, before any scratch directory
+    if engine == "liggghts" and params.restitution_input <= LIGGGHTS_MIN_RESTITUTION:
+        raise EngineError(
+            f"scene {params.name}: restitution = {params.restitution} needs engine input "
+            f"{params.restitution_input:.4g}, but LIGGGHTS 3.8 accepts only "
+            f"{LIGGGHTS_MIN_RESTITUTION} < e <= 1 (use engine: lammps for lower restitution)"
+        )
     if restart_in is not None:
         restart_in = validate_restart(restart_in, engine)
     out_dir = Path(out_dir)
@@ -408,6 +428,8 @@ def run_segment(
             if not (scratch / MOVIE_FILE).is_file():
                 raise EngineError(f"{context}: movie_every > 0 but the deck wrote no {MOVIE_FILE}")
             os.replace(scratch / MOVIE_FILE, out_dir / MOVIE_FILE)
+        # an older finished segment here stops counting as finished before anything is replaced
+        (out_dir / "taps.parquet").unlink(missing_ok=True)
         record = record_restart(scratch / "final.restart")
         os.replace(record, out_dir / record.name)
         # taps.parquet last: its presence marks the segment finished

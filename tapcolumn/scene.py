@@ -79,7 +79,16 @@ def engine_restitution(params: "DeckParameters") -> float:
     """
     from tapcolumn.calibration import centred_restitution_input
 
-    return round(centred_restitution_input(params.restitution, params), 6)
+    # the impacts the deck's time step was chosen for: 0.1 up to its largest impact speed
+    speeds = tuple(v for v in (0.1, 1.0, 10.0, 40.0) if v < params.impact_speed)
+    speeds += (params.impact_speed,)
+    try:
+        return round(centred_restitution_input(params.restitution, params, speeds), 6)
+    except ValueError:
+        raise TapcolumnError(
+            f"preset {params.preset}: no engine restitution gives e = {params.restitution} at "
+            f"dt = {params.dt:.3g} (dt_fraction {params.dt_fraction}); use a smaller dt_fraction"
+        ) from None
 
 
 def gamma_ceiling(config: dict[str, Any]) -> float:

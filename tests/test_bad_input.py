@@ -438,17 +438,9 @@ def test_jittered_segment_above_the_bound_is_refused_by_the_cli(tmp_path, trap, 
     assert not marker.exists() and not out.exists()
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=ValueError,
-    reason="scene.engine_restitution (calibration.centred_restitution_input) replays impacts at "
-    "speeds up to 40 whatever the scene's Gamma, and its brentq bracket [e, 2e] has no root "
-    "when dt is near 0.2 t_c of a low-Gamma scene: a raw scipy ValueError, not one line",
-)
 def test_valid_preset_at_the_bound_with_low_gamma_gives_a_deck_or_one_line():
-    """dt_fraction = 0.2 is allowed by the schema; at gamma_max <= 5.1 deck_parameters (and so
-    `tapcolumn tap` / `segment`) stops with a scipy traceback (exit status 1). Found in issue 7;
-    the calibration is not part of it. Passes once this gives a deck or a TapcolumnError."""
+    """dt_fraction = 0.2 is allowed by the schema; at gamma_max <= 5.1 the restitution
+    calibration once stopped with a scipy traceback: it must give a deck or one line."""
     study = cfg.validate(
         {
             "scenes": [dict(GOOD_SCENE)],
