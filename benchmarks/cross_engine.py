@@ -17,17 +17,30 @@ base without loss and never gets "at rest" (no rolling resistance in the model),
 stops with `not settled`. Such a chain keeps the taps it finished and goes on from a new pour
 (next seed); `stalls` counts these restarts. It treats both engines alike.
 
+Where the engines differ (first run: H = 1.28, mu = 0.5, Gamma = 10, LAMMPS denser by ~0.003,
+about 10 SE), the cause is the disk-wall tangential force: with frictionless walls (disk-disk
+friction kept) the engines agree, which the ablation at the end of the run shows each time.
+LIGGGHTS adds the tangential damping -gamma_t v_t without capping it at mu F_n when a contact's
+spring is below the Coulomb limit, and each `run` command starts with a force evaluation that
+does not update the contact history; so at the launch and at the landing of every tap, disks
+sliding along a side wall get a spurious kick dt/2 gamma_t v_t / m (tests/test_lammps.py
+measures it on one sliding disk). LAMMPS caps spring plus damping at mu F_n.
+
     .venv/bin/python benchmarks/cross_engine.py            # ~10 min on one core
     .venv/bin/python benchmarks/cross_engine.py --quick    # a 1-minute smoke of the script
 
-Writes results/benchmarks/cross_engine.{csv,md,png} (--quick: cross_engine_quick.*).
+Writes results/benchmarks/cross_engine.{csv,md,png}, cross_engine_chains.csv (one row per
+engine) and cross_engine_ablation.csv (--quick: cross_engine_quick.*), and a copy of the table to
+benchmarks/cross_engine.md (committed).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import copy
 import math
+import re
 import shutil
 import sys
 import tempfile
@@ -42,10 +55,11 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
 from tapcolumn import config as cfg  # noqa: E402
-from tapcolumn import engine, scene  # noqa: E402
+from tapcolumn import engine, render, scene  # noqa: E402
 from tapcolumn.errors import EngineError  # noqa: E402
 
 OUT = REPO / "results" / "benchmarks"
+STORED = REPO / "benchmarks" / "cross_engine.md"
 ENGINES = ("liggghts", "lammps")
 SCENES = [(1.846, 0.5), (1.846, 1e-5), (1.28, 0.5), (1.28, 1e-5)]
 GAMMAS = (2.0, 5.0, 10.0)
@@ -180,12 +194,46 @@ def plot(rows: pd.DataFrame, path: Path) -> None:
         axes[1, j].set_ylabel(r"$\sigma_V^2$")
         axes[1, j].set_xlabel(r"$\Gamma$")
         axes[1, j].set_xscale("log")
+        axes[1, j].set_xticks(sorted(set(rows.gamma)), [f"{g:g}" for g in sorted(set(rows.gamma))])
+        axes[1, j].minorticks_off()
         if axes[0, j].get_legend_handles_labels()[0]:
             axes[0, j].legend(fontsize=6)
     fig.suptitle("LIGGGHTS (filled) vs LAMMPS (open), same scene and preset; error bars 1 SE")
     fig.tight_layout()
     fig.savefig(path, dpi=150)
     plt.close(fig)
+
+
+ABLATION = (1.28, 0.5, 10.0)  # the cell where the engines differ most (see the module doc)
+
+
+def without_wall_friction(engine_name: str, text: str) -> str:
+    """A rendered tap deck with frictionless side walls and base (disk-disk friction kept)."""
+    if engine_name == "liggghts":
+        out = re.sub(r"(wall/gran model hertz) tangential history", r"\1 tangential off", text)
+    else:
+        out = re.sub(r"(wall/gran granular .*) tangential mindlin \S+ \S+ \S+",
+                     r"\1 tangential linear_nohistory 0.0 0.0", text)
+    if out.count("wall/gran") != 3 or out == text:
+        raise RuntimeError(f"{engine_name}: wall contact lines not found in the deck")
+    return out
+
+
+@contextlib.contextmanager
+def deck_edit(edit):  # noqa: ANN001
+    """Run segments with `edit(engine, text)` applied to every rendered tap deck (ablations)."""
+    original = engine.write_deck
+
+    def write(params, path, engine_name="liggghts"):  # noqa: ANN001, ANN202
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(edit(engine_name, render.render_deck(params, engine_name)))
+        return path
+
+    engine.write_deck = write
+    try:
+        yield
+    finally:
+        engine.write_deck = original
 
 
 def markdown(table: pd.DataFrame, meta: str) -> str:
@@ -229,6 +277,19 @@ def main(argv: list[str] | None = None) -> int:
                     print(f"H={h} mu={mu} G={gamma} {eng}: phi {stats['phi_mean']:.4f} +- "
                           f"{stats['phi_se']:.4f}, var V {stats['V_var']:.4g}, stalls {stalls}, "
                           f"{rows[-1]['wall_seconds']:.1f} s", flush=True)
+        ablation = []
+        if not args.quick:
+            h, mu, gamma = ABLATION
+            params = scene_params(h, mu, args.n, args.preset, gamma_max=max(gammas))
+            with deck_edit(without_wall_friction):
+                for eng in ENGINES:
+                    table, stalls = chain_taps(
+                        params, gamma, pours, taps, args.transient, eng, Path(tmp)
+                    )
+                    ablation.append({"engine": eng, **summarise(table), "stalls": stalls})
+                    print(f"ablation H={h} mu={mu} G={gamma} {eng}, walls frictionless: phi "
+                          f"{ablation[-1]['phi_mean']:.4f} +- {ablation[-1]['phi_se']:.4f}",
+                          flush=True)
     raw = pd.DataFrame(rows)
     table = compare(raw)
     OUT.mkdir(parents=True, exist_ok=True)
@@ -241,7 +302,18 @@ def main(argv: list[str] | None = None) -> int:
             f"total {time.perf_counter() - start:.0f} s wall. dphi = LAMMPS - LIGGGHTS, "
             "dphi_z = dphi / SE; dVvar_z likewise for sigma_V^2.")
     md = markdown(table, meta)
+    if ablation:
+        lig, lmp = ablation
+        z = (lmp["phi_mean"] - lig["phi_mean"]) / math.hypot(lmp["phi_se"], lig["phi_se"])
+        h, mu, gamma = ABLATION
+        md += (f"\nAblation, H = {h}, mu = {mu}, Gamma = {gamma:g} with frictionless walls and "
+               f"base (disk-disk friction kept): LIGGGHTS {lig['phi_mean']:.4f} +- "
+               f"{lig['phi_se']:.4f}, LAMMPS {lmp['phi_mean']:.4f} +- {lmp['phi_se']:.4f} "
+               f"(dphi_z = {z:.2f}).\n")
+        pd.DataFrame(ablation).to_csv(OUT / f"{stem}_ablation.csv", index=False)
     (OUT / f"{stem}.md").write_text(md)
+    if not args.quick:
+        STORED.write_text(md)  # committed copy: the engines' agreement as last measured
     plot(raw, OUT / f"{stem}.png")
     print(md)
     return 0

@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 import math
 import re
+import subprocess
 import sys
 from pathlib import Path
 
@@ -23,7 +24,7 @@ from analysis import bowles_ashwin
 from tapcolumn import calibration, contact, engines, scene
 from tapcolumn import config as cfg
 from tapcolumn.engine import run_segment
-from tapcolumn.render import render_deck
+from tapcolumn.render import environment, render_deck
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / "benchmarks"))
@@ -326,6 +327,61 @@ def test_lammps_frictionless_settled_columns_are_exact_states(tmp_path: Path) ->
             f"tap {row.tap}: V = {v:.6f}, nearest exact V_M = {nearest:.6f}"
         )
         assert row.on_model
+
+
+# --- the one contact difference between the engines: LIGGGHTS' uncapped tangential damping ---
+
+_SLIDE_RE = re.compile(r"^TAPCOLUMN_SLIDE (\d+) (\S+) (\S+) (\S+)")
+
+
+def run_slide(params: scene.DeckParameters, v0: float, steps: int, eng: str, work: Path) -> float:
+    """Velocity of a disk set sliding at v0 along the base, `steps` steps later (slide.in.j2)."""
+    wall = contact.disk_contacts(params.mass, scene.RADIUS, params.youngs, params.poisson)[1]
+    y = scene.RADIUS - contact.static_overlap(wall, params.mass * params.gravity)
+    deck = environment(eng).get_template("slide.in.j2").render(
+        p=params.as_dict(), s={"x": params.H / 2, "y": y, "vx": v0, "steps": steps}
+    )
+    work.mkdir(parents=True, exist_ok=True)
+    (work / "in.slide").write_text(deck)
+    proc = subprocess.run(
+        engines.command(eng, "in.slide", "log.slide"), cwd=work, capture_output=True, text=True,
+        stdin=subprocess.DEVNULL, check=False,
+    )
+    found = [m for line in proc.stdout.splitlines() if (m := _SLIDE_RE.match(line))]
+    assert proc.returncode == 0 and found, proc.stdout[-2000:]
+    return float(found[0].group(2))
+
+
+@pytest.mark.engine
+@pytest.mark.lammps
+def test_sliding_disk_shows_liggghts_uncapped_tangential_damping(tmp_path: Path) -> None:
+    """A disk at rest on the base set sliding at v0 = 1: LAMMPS decelerates at exactly mu g
+    (Coulomb). LIGGGHTS loses an extra dt/2 gamma_t v0 / m at once: a `run` starts by computing
+    forces without updating the contact history, the zero tangential spring is then below the
+    Coulomb limit, and in that (sticking) branch LIGGGHTS adds the damping -gamma_t v_t without
+    capping it at mu F_n (LAMMPS caps spring + damping). Every `run` of the tap deck that starts
+    with disks sliding along a wall (launch, landing) gets this kick; it is what makes the two
+    engines' frictional phi differ at large Gamma in narrow channels (cross_engine.md)."""
+    params = short_scene(1, 0.5, CONFIG["preset"], gamma_max=10.0)
+    v0, t = 1.0, 0.2  # sliding lasts v0 / (3 mu g) = 0.67 for a disk
+    steps = round(t / params.dt)
+    coulomb = v0 - params.mu * params.gravity * steps * params.dt
+    lmp = run_slide(params, v0, steps, "lammps", tmp_path / "lammps")
+    lig = run_slide(params, v0, steps, "liggghts", tmp_path / "liggghts")
+    assert lmp == pytest.approx(coulomb, abs=1e-4)
+    # LIGGGHTS' damping coefficient (normal_model_hertz: gamma_t = 2 sqrt(5/6) |beta| sqrt(S_t m*),
+    # S_t = 8 G* sqrt(R* delta)), delta the static overlap on the base
+    wall = contact.disk_contacts(params.mass, scene.RADIUS, params.youngs, params.poisson)[1]
+    delta = contact.static_overlap(wall, params.mass * params.gravity)
+    g_star = params.youngs / (4.0 * (2.0 - params.poisson) * (1.0 + params.poisson))
+    log_e = math.log(params.restitution_input)
+    beta = abs(log_e) / math.hypot(log_e, math.pi)
+    gamma_t = 2.0 * math.sqrt(5.0 / 6.0) * beta * math.sqrt(
+        8.0 * g_star * math.sqrt(wall.r_eff * delta) * wall.m_eff
+    )
+    kick = 0.5 * params.dt * gamma_t * v0 / params.mass
+    assert kick > 100 * 1e-4  # the kick is far outside the tolerance (about 0.018 here)
+    assert lig == pytest.approx(coulomb - kick, abs=1e-4)
 
 
 # --- chains: restart, and both engines on one scene -------------------------------------------
