@@ -72,7 +72,13 @@ def _tap(args: argparse.Namespace) -> int:
     config = cfg.load(args.config)
     sc = scene_from_flags(args, config)
     params = scene.deck_parameters(
-        sc, config, seed=args.seed, preset_name=args.preset, gamma_max=args.gamma, dt=args.dt
+        sc,
+        config,
+        seed=args.seed,
+        preset_name=args.preset,
+        # the time step of the config's workflow runs, so a `tap` reproduces them
+        gamma_max=max(scene.gamma_ceiling(config), args.gamma),
+        dt=args.dt,
     )
     params.monitor_overlap_every = args.monitor_overlap
     table = engine.run_segment(
@@ -260,6 +266,10 @@ def _tables(args: argparse.Namespace) -> int:
         ["protocol", "scene", "kind", "instance", "tap"], kind="stable"
     )
     taps = taps.reset_index(drop=True)
+    taps = taps.rename(columns={"phi": "phi_measured", "V": "V_measured"})
+    source = "rigid" if config["analysis"]["volume"] == "rigid" else "measured"
+    taps.insert(taps.columns.get_loc("phi_measured"), "phi", taps[f"phi_{source}"])
+    taps.insert(taps.columns.get_loc("phi_measured"), "V", taps[f"V_{source}"])
     # engine time varies run to run; kept apart so taps.parquet is byte-identical on rerun
     timing_cols = ["scene", "kind", "instance", "tap", "gamma", "steps", "cpu_seconds"]
     timings = taps[timing_cols]

@@ -39,6 +39,10 @@ write_snapshot(SNAPSHOT, config)
 SCENES = {s["name"]: s for s in STUDY["scenes"]}
 CHAIN_DIR = RESULTS + "/chains/{scene}/{kind}/i{instance}"
 SEGMENT_DIR = CHAIN_DIR + "/seg{segment}"
+# outputs.settled_dumps: false deletes each segment's dump once its rows are parsed
+SETTLED_DUMP = SEGMENT_DIR + "/settled.dump"
+if not STUDY["outputs"]["settled_dumps"]:
+    SETTLED_DUMP = temp(SETTLED_DUMP)
 
 
 def chains():

@@ -9,7 +9,7 @@ if not FROM_TABLES:
             restart=previous_restart,
         output:
             restart=SEGMENT_DIR + "/final.restart",
-            dump=SEGMENT_DIR + "/settled.dump",
+            dump=SETTLED_DUMP,
             engine_log=SEGMENT_DIR + "/log.liggghts",
             taps=SEGMENT_DIR + "/taps.parquet",
         log:

@@ -60,8 +60,8 @@ properties:
       $ref: "#/$defs/preset"
     default:
       fast: {youngs_modulus: 1.0e+7, dt_fraction: 0.05, settle_ke: 1.0e-8, settle_check_steps: 1000, settle_budget: 200.0}
-      standard: {youngs_modulus: 1.0e+8, dt_fraction: 0.04, settle_ke: 1.0e-9, settle_check_steps: 2000, settle_budget: 200.0}
-      accurate: {youngs_modulus: 4.0e+8, dt_fraction: 0.03, settle_ke: 1.0e-10, settle_check_steps: 4000, settle_budget: 200.0}
+      standard: {youngs_modulus: 1.0e+8, dt_fraction: 0.05, settle_ke: 1.0e-8, settle_check_steps: 1000, settle_budget: 200.0}
+      accurate: {youngs_modulus: 4.0e+8, dt_fraction: 0.05, settle_ke: 1.0e-8, settle_check_steps: 1000, settle_budget: 200.0}
   scenes:
     description: "The systems simulated: one entry per (width, friction) pair."
     type: array
@@ -150,6 +150,17 @@ properties:
         type: integer
         minimum: 0
         default: 50
+  analysis:
+    description: How the tables and figures read the simulations.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      volume:
+        description: "Which volume the tables' phi and V columns (and so every figure) use: `rigid` (default) removes the soft-contact overlaps geometrically - the hard-disk volume of the settled packing, comparable with the model and the paper's hard-body runs; `measured` keeps the soft-sphere column height. Both are kept as phi_rigid/V_rigid and phi_measured/V_measured."
+        type: string
+        enum: [rigid, measured]
+        default: rigid
   outputs:
     description: What each engine run keeps.
     type: object
