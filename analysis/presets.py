@@ -1,0 +1,46 @@
+"""The accuracy presets as the accuracy-cost study measured them (benchmarks/accuracy_cost.py).
+
+The README's preset table is generated from the stored study summary by `preset_table`, and a
+test regenerates it, so the documented error and cost of a preset cannot drift from the data.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pandas as pd
+
+KEYS = ("youngs_modulus", "dt_fraction", "settle_ke")
+
+
+def preset_rows(summary: pd.DataFrame, presets: dict[str, dict[str, Any]]) -> pd.DataFrame:
+    """One row per preset: its study row (matched on E, dt fraction and settling threshold).
+
+    Raises KeyError naming the preset if the study has no such setting.
+    """
+    rows = []
+    for name, preset in presets.items():
+        match = summary
+        for key in KEYS:
+            match = match[(match[key] - preset[key]).abs() <= 1e-9 * abs(preset[key])]
+        if match.empty:
+            raise KeyError(f"preset {name}: not a setting of the accuracy-cost study")
+        rows.append({"preset": name, **match.iloc[0].to_dict()})
+    return pd.DataFrame(rows)
+
+
+def preset_table(summary: pd.DataFrame, presets: dict[str, dict[str, Any]]) -> str:
+    """Markdown table of the presets' measured error and cost (the README's)."""
+    rows = preset_rows(summary, presets)
+    lines = [
+        "| preset | E | dt / t_c | settle KE | overlap bias of measured φ | "
+        "mean abs(φ_rigid − φ_∞) (s.e.m.) | largest settled overlap (σ) | CPU s / tap |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in rows.itertuples():
+        lines.append(
+            f"| {r.preset} | {r.youngs_modulus:.0e} | {r.dt_fraction:g} | {r.settle_ke:.0e} | "
+            f"{r.overlap_bias:.4f} | {r.abs_error_rigid:.4f} ({r.phi_sem:.4f}) | "
+            f"{r.max_settled_overlap:.4f} | {r.cpu_per_tap:.2f} |"
+        )
+    return "\n".join(lines)
