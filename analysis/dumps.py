@@ -88,4 +88,6 @@ def read_frames(path: str | Path, n_atoms: int | None = None) -> Iterator[Frame]
     except DumpError:
         raise
     except Exception as exc:  # MDAnalysis raises many types on a damaged file
-        raise DumpError(f"{path}: malformed dump ({type(exc).__name__}: {exc})".splitlines()[0]) from None
+        raise DumpError(
+            f"{path}: malformed dump ({type(exc).__name__}: {exc})".splitlines()[0]
+        ) from None

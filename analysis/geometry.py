@@ -62,7 +62,10 @@ def wall_overlap(x: NDArray[np.float64], y: NDArray[np.float64], h: float) -> fl
 
 
 def pair_overlap(x: NDArray[np.float64], y: NDArray[np.float64]) -> float:
-    """Largest overlap 1 - |r_i - r_j| of vertically consecutive disks (H < 2: only neighbours touch)."""
+    """Largest overlap 1 - |r_i - r_j| of vertically consecutive disks.
+
+    Near H = 1 + sqrt(3/4) next-nearest disks touch too; the runner's invariant checks all pairs.
+    """
     order = np.argsort(y)
     xs, ys = np.asarray(x)[order], np.asarray(y)[order]
     dist = np.hypot(np.diff(xs), np.diff(ys))

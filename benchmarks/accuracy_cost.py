@@ -120,8 +120,15 @@ def rigid_limit(rows: pd.DataFrame, column: str) -> pd.DataFrame:
             slope, intercept = np.polyfit(x, y, 1)
         else:
             slope, intercept = math.nan, float(y[0])
-        out.append({"H": key[0], "mu": key[1], "gamma": key[2], f"{column}_inf": intercept,
-                    f"{column}_slope": slope})
+        out.append(
+            {
+                "H": key[0],
+                "mu": key[1],
+                "gamma": key[2],
+                f"{column}_inf": intercept,
+                f"{column}_slope": slope,
+            }
+        )
     return pd.DataFrame(out)
 
 
@@ -147,8 +154,13 @@ def plot(summary: pd.DataFrame, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(6, 4.2))
     for _, row in summary.iterrows():
         ax.scatter(row.cpu_per_tap, row.abs_error, c="C3" if row.pareto else "C0", s=30)
-        ax.annotate(row.setting, (row.cpu_per_tap, row.abs_error), fontsize=6,
-                    xytext=(3, 3), textcoords="offset points")
+        ax.annotate(
+            row.setting,
+            (row.cpu_per_tap, row.abs_error),
+            fontsize=6,
+            xytext=(3, 3),
+            textcoords="offset points",
+        )
     front = summary[summary.pareto].sort_values("cpu_per_tap")
     ax.plot(front.cpu_per_tap, front.abs_error, "C3-", lw=1, label="Pareto front")
     ax.axhline(0.002, color="grey", ls=":", label=r"$|\Delta\phi| = 0.002$")
@@ -180,11 +192,22 @@ def main(argv: list[str] | None = None) -> int:
                     run_chain(h, mu, gamma, setting, args.taps, seed=101 + c) for c in range(chains)
                 ]
                 stats = summarise([r["table"] for r in runs], args.transient)
-                rows.append({"setting": setting_name(setting), **setting, "H": h, "mu": mu,
-                             "gamma": gamma, "dt": runs[0]["params"].dt, **stats})
-                print(f"{rows[-1]['setting']} H={h} mu={mu} G={gamma}: phi {stats['phi_mean']:.4f}"
-                      f" rigid {stats['phi_rigid_mean']:.4f} {stats['cpu_per_tap']:.2f} s/tap",
-                      flush=True)
+                rows.append(
+                    {
+                        "setting": setting_name(setting),
+                        **setting,
+                        "H": h,
+                        "mu": mu,
+                        "gamma": gamma,
+                        "dt": runs[0]["params"].dt,
+                        **stats,
+                    }
+                )
+                print(
+                    f"{rows[-1]['setting']} H={h} mu={mu} G={gamma}: phi {stats['phi_mean']:.4f}"
+                    f" rigid {stats['phi_rigid_mean']:.4f} {stats['cpu_per_tap']:.2f} s/tap",
+                    flush=True,
+                )
     table = pd.DataFrame(rows)
     for col in ("phi_mean", "phi_rigid_mean"):
         table = table.merge(rigid_limit(table, col), on=["H", "mu", "gamma"], how="left")
@@ -193,10 +216,15 @@ def main(argv: list[str] | None = None) -> int:
     summary = (
         table.assign(abs_error=table.error.abs(), abs_error_rigid=table.error_rigid.abs())
         .groupby(["setting", "youngs_modulus", "dt_fraction", "settle_ke"], as_index=False)
-        .agg(abs_error=("abs_error", "mean"), abs_error_rigid=("abs_error_rigid", "mean"),
-             max_abs_error=("abs_error", "max"), overlap_bias=("overlap_bias", "mean"),
-             phi_sem=("phi_rigid_sem", "mean"), cpu_per_tap=("cpu_per_tap", "mean"),
-             max_settled_overlap=("max_settled_overlap", "max"))
+        .agg(
+            abs_error=("abs_error", "mean"),
+            abs_error_rigid=("abs_error_rigid", "mean"),
+            max_abs_error=("abs_error", "max"),
+            overlap_bias=("overlap_bias", "mean"),
+            phi_sem=("phi_rigid_sem", "mean"),
+            cpu_per_tap=("cpu_per_tap", "mean"),
+            max_settled_overlap=("max_settled_overlap", "max"),
+        )
     )
     summary["pareto"] = pareto(summary)
     OUT.mkdir(parents=True, exist_ok=True)

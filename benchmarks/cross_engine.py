@@ -183,8 +183,14 @@ def plot(rows: pd.DataFrame, path: Path) -> None:
         for eng in ENGINES:
             sel = rows[(rows.H == h) & (rows.mu == mu) & (rows.engine == eng)].sort_values("gamma")
             label = f"H={h:g}, mu={mu:g}, {eng}"
-            kw = dict(color=f"C{i}", marker=markers[eng], capsize=2, lw=1,
-                      mfc="none" if eng == "lammps" else f"C{i}", label=label)
+            kw = dict(
+                color=f"C{i}",
+                marker=markers[eng],
+                capsize=2,
+                lw=1,
+                mfc="none" if eng == "lammps" else f"C{i}",
+                label=label,
+            )
             x = sel.gamma + offsets[eng] * sel.gamma / 5
             axes[0, 0 if h > 1.5 else 1].errorbar(x, sel.phi_mean, sel.phi_se, **kw)
             axes[1, 0 if h > 1.5 else 1].errorbar(x, sel.V_var, sel.V_var_se, **kw)
@@ -212,8 +218,11 @@ def without_wall_friction(engine_name: str, text: str) -> str:
     if engine_name == "liggghts":
         out = re.sub(r"(wall/gran model hertz) tangential history", r"\1 tangential off", text)
     else:
-        out = re.sub(r"(wall/gran granular .*) tangential mindlin \S+ \S+ \S+",
-                     r"\1 tangential linear_nohistory 0.0 0.0", text)
+        out = re.sub(
+            r"(wall/gran granular .*) tangential mindlin \S+ \S+ \S+",
+            r"\1 tangential linear_nohistory 0.0 0.0",
+            text,
+        )
     if out.count("wall/gran") != 3 or out == text:
         raise RuntimeError(f"{engine_name}: wall contact lines not found in the deck")
     return out
@@ -237,11 +246,29 @@ def deck_edit(edit):  # noqa: ANN001
 
 
 def markdown(table: pd.DataFrame, meta: str) -> str:
-    show = table[["H", "mu", "N", "gamma", "phi_mean_liggghts", "phi_se_liggghts",
-                  "phi_mean_lammps", "phi_se_lammps", "dphi", "dphi_z",
-                  "V_var_liggghts", "V_var_se_liggghts", "V_var_lammps", "V_var_se_lammps",
-                  "dVvar_z", "stalls_liggghts", "stalls_lammps", "cpu_per_tap_liggghts",
-                  "cpu_per_tap_lammps"]]
+    show = table[
+        [
+            "H",
+            "mu",
+            "N",
+            "gamma",
+            "phi_mean_liggghts",
+            "phi_se_liggghts",
+            "phi_mean_lammps",
+            "phi_se_lammps",
+            "dphi",
+            "dphi_z",
+            "V_var_liggghts",
+            "V_var_se_liggghts",
+            "V_var_lammps",
+            "V_var_se_lammps",
+            "dVvar_z",
+            "stalls_liggghts",
+            "stalls_lammps",
+            "cpu_per_tap_liggghts",
+            "cpu_per_tap_lammps",
+        ]
+    ]
     return meta + "\n\n" + show.to_markdown(index=False, floatfmt=".4g") + "\n"
 
 
@@ -269,14 +296,28 @@ def main(argv: list[str] | None = None) -> int:
                         params, gamma, pours, taps, args.transient, eng, Path(tmp)
                     )
                     stats = summarise(table)
-                    rows.append({"H": h, "mu": mu, "N": args.n, "gamma": gamma, "engine": eng,
-                                 "preset": args.preset, "dt": params.dt,
-                                 "restitution_input": params.restitution_input, **stats,
-                                 "stalls": stalls, "cpu_per_tap": float(table.cpu_seconds.mean()),
-                                 "wall_seconds": time.perf_counter() - t0})
-                    print(f"H={h} mu={mu} G={gamma} {eng}: phi {stats['phi_mean']:.4f} +- "
-                          f"{stats['phi_se']:.4f}, var V {stats['V_var']:.4g}, stalls {stalls}, "
-                          f"{rows[-1]['wall_seconds']:.1f} s", flush=True)
+                    rows.append(
+                        {
+                            "H": h,
+                            "mu": mu,
+                            "N": args.n,
+                            "gamma": gamma,
+                            "engine": eng,
+                            "preset": args.preset,
+                            "dt": params.dt,
+                            "restitution_input": params.restitution_input,
+                            **stats,
+                            "stalls": stalls,
+                            "cpu_per_tap": float(table.cpu_seconds.mean()),
+                            "wall_seconds": time.perf_counter() - t0,
+                        }
+                    )
+                    print(
+                        f"H={h} mu={mu} G={gamma} {eng}: phi {stats['phi_mean']:.4f} +- "
+                        f"{stats['phi_se']:.4f}, var V {stats['V_var']:.4g}, stalls {stalls}, "
+                        f"{rows[-1]['wall_seconds']:.1f} s",
+                        flush=True,
+                    )
         ablation = []
         if not args.quick:
             h, mu, gamma = ABLATION
@@ -287,29 +328,35 @@ def main(argv: list[str] | None = None) -> int:
                         params, gamma, pours, taps, args.transient, eng, Path(tmp)
                     )
                     ablation.append({"engine": eng, **summarise(table), "stalls": stalls})
-                    print(f"ablation H={h} mu={mu} G={gamma} {eng}, walls frictionless: phi "
-                          f"{ablation[-1]['phi_mean']:.4f} +- {ablation[-1]['phi_se']:.4f}",
-                          flush=True)
+                    print(
+                        f"ablation H={h} mu={mu} G={gamma} {eng}, walls frictionless: phi "
+                        f"{ablation[-1]['phi_mean']:.4f} +- {ablation[-1]['phi_se']:.4f}",
+                        flush=True,
+                    )
     raw = pd.DataFrame(rows)
     table = compare(raw)
     OUT.mkdir(parents=True, exist_ok=True)
     stem = "cross_engine_quick" if args.quick else "cross_engine"
     raw.to_csv(OUT / f"{stem}_chains.csv", index=False)
     table.to_csv(OUT / f"{stem}.csv", index=False)
-    meta = (f"# Cross-engine check\n\npreset {args.preset}, N = {args.n} (disk mass 1), "
-            f"{pours} pours x {taps} kept taps after {args.transient} transient taps per pour, "
-            f"dt = {raw.dt.iloc[0]:.4g} (set by Gamma_max = {max(gammas):g}); "
-            f"total {time.perf_counter() - start:.0f} s wall. dphi = LAMMPS - LIGGGHTS, "
-            "dphi_z = dphi / SE; dVvar_z likewise for sigma_V^2.")
+    meta = (
+        f"# Cross-engine check\n\npreset {args.preset}, N = {args.n} (disk mass 1), "
+        f"{pours} pours x {taps} kept taps after {args.transient} transient taps per pour, "
+        f"dt = {raw.dt.iloc[0]:.4g} (set by Gamma_max = {max(gammas):g}); "
+        f"total {time.perf_counter() - start:.0f} s wall. dphi = LAMMPS - LIGGGHTS, "
+        "dphi_z = dphi / SE; dVvar_z likewise for sigma_V^2."
+    )
     md = markdown(table, meta)
     if ablation:
         lig, lmp = ablation
         z = (lmp["phi_mean"] - lig["phi_mean"]) / math.hypot(lmp["phi_se"], lig["phi_se"])
         h, mu, gamma = ABLATION
-        md += (f"\nAblation, H = {h}, mu = {mu}, Gamma = {gamma:g} with frictionless walls and "
-               f"base (disk-disk friction kept): LIGGGHTS {lig['phi_mean']:.4f} +- "
-               f"{lig['phi_se']:.4f}, LAMMPS {lmp['phi_mean']:.4f} +- {lmp['phi_se']:.4f} "
-               f"(dphi_z = {z:.2f}).\n")
+        md += (
+            f"\nAblation, H = {h}, mu = {mu}, Gamma = {gamma:g} with frictionless walls and "
+            f"base (disk-disk friction kept): LIGGGHTS {lig['phi_mean']:.4f} +- "
+            f"{lig['phi_se']:.4f}, LAMMPS {lmp['phi_mean']:.4f} +- {lmp['phi_se']:.4f} "
+            f"(dphi_z = {z:.2f}).\n"
+        )
         pd.DataFrame(ablation).to_csv(OUT / f"{stem}_ablation.csv", index=False)
     (OUT / f"{stem}.md").write_text(md)
     if not args.quick:

@@ -103,7 +103,9 @@ def read_table(path: Path) -> Any:
     except FileNotFoundError:
         raise TapcolumnError(f"{path}: no such table") from None
     except Exception as exc:  # pyarrow raises several types for a damaged file
-        raise TapcolumnError(f"{path}: not a readable parquet table ({type(exc).__name__})") from None
+        raise TapcolumnError(
+            f"{path}: not a readable parquet table ({type(exc).__name__})"
+        ) from None
 
 
 def _register_engine_commands() -> None:

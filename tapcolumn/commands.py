@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import sys
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -52,11 +52,20 @@ def _setup_tap(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, required=True, help="output directory")
     p.add_argument("--restart", type=Path, help="continue from this restart file")
     p.add_argument("--preset", help="accuracy preset (default: the config's)")
-    p.add_argument("--dt", type=float, help="time step (default: the preset's dt_fraction x the "
-                   "Hertz collision time); refused above 0.2 x the collision time")
+    p.add_argument(
+        "--dt",
+        type=float,
+        help="time step (default: the preset's dt_fraction x the "
+        "Hertz collision time); refused above 0.2 x the collision time",
+    )
     p.add_argument("--config", type=Path, default=DEFAULT_CONFIG, help="material and presets")
-    p.add_argument("--monitor-overlap", type=int, default=0, metavar="STEPS",
-                   help="record the largest overlap every STEPS steps (costly; 0 = off)")
+    p.add_argument(
+        "--monitor-overlap",
+        type=int,
+        default=0,
+        metavar="STEPS",
+        help="record the largest overlap every STEPS steps (costly; 0 = off)",
+    )
     p.add_argument("--engine", default=None, help="liggghts (default: the config's)")
 
 
@@ -82,7 +91,10 @@ def _tap(args: argparse.Namespace) -> int:
     )
     params.monitor_overlap_every = args.monitor_overlap
     table = engine.run_segment(
-        params, [args.gamma] * args.taps, args.out, restart_in=args.restart,
+        params,
+        [args.gamma] * args.taps,
+        args.out,
+        restart_in=args.restart,
         engine=args.engine or config["engine"],
     )
     print(
@@ -201,7 +213,9 @@ def _parse_segment(args: argparse.Namespace) -> int:
     config, params, part = segment_context(args)
     rows = engine.parse_run_dir(params, args.dir)
     if rows.tap.tolist() != part.tap.tolist():
-        raise TapcolumnError(f"{args.dir}: taps {rows.tap.min()}-{rows.tap.max()} do not match the schedule")
+        raise TapcolumnError(
+            f"{args.dir}: taps {rows.tap.min()}-{rows.tap.max()} do not match the schedule"
+        )
     sc = cfg.scene_by_name(config, args.scene)
     chain = {
         "run": config["run"],
@@ -246,7 +260,12 @@ def expected_rows(config: dict[str, Any], results: Path) -> list[Path]:
             for instance in range(config["protocol"]["instances"]):
                 for seg in range(protocol.n_segments(kind, config)):
                     paths.append(
-                        results / "chains" / sc["name"] / kind / f"i{instance}" / f"seg{seg}"
+                        results
+                        / "chains"
+                        / sc["name"]
+                        / kind
+                        / f"i{instance}"
+                        / f"seg{seg}"
                         / "rows.parquet"
                     )
     return paths

@@ -152,7 +152,9 @@ def _check_physics(config: dict[str, Any], source: str) -> None:
     proto = config["protocol"]
     if config["preset"] not in config["presets"]:
         known = ", ".join(sorted(config["presets"]))
-        raise ConfigError(f"{source}: preset = {config['preset']!r} is not defined (known: {known})")
+        raise ConfigError(
+            f"{source}: preset = {config['preset']!r} is not defined (known: {known})"
+        )
     if proto["gamma_min"] > proto["gamma_max"]:
         raise ConfigError(
             f"{source}: protocol.gamma_min = {proto['gamma_min']} must be <= "

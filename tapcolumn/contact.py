@@ -40,14 +40,19 @@ def disk_contacts(mass: float, radius: float, youngs: float, poisson: float) -> 
 def collision_time(contact: Contact, speed: float) -> float:
     """Duration of an elastic Hertz impact at relative normal speed `speed` (sqrt(sigma g))."""
     speed = max(speed, 1e-12)
-    return HERTZ_TIME_CONSTANT * (
-        contact.m_eff**2 / (contact.r_eff * contact.e_eff**2 * speed)
-    ) ** 0.2
+    return (
+        HERTZ_TIME_CONSTANT * (contact.m_eff**2 / (contact.r_eff * contact.e_eff**2 * speed)) ** 0.2
+    )
 
 
 def max_impact_overlap(contact: Contact, speed: float) -> float:
-    """Largest overlap of an elastic Hertz impact at `speed` (sigma): (15 m* v^2 / 16 E* sqrt(R*))^(2/5)."""
-    return (15.0 * contact.m_eff * speed**2 / (16.0 * contact.e_eff * math.sqrt(contact.r_eff))) ** 0.4
+    """Largest overlap of an elastic Hertz impact at `speed` (sigma).
+
+    (15 m* v^2 / (16 E* sqrt(R*)))^(2/5).
+    """
+    return (
+        15.0 * contact.m_eff * speed**2 / (16.0 * contact.e_eff * math.sqrt(contact.r_eff))
+    ) ** 0.4
 
 
 def static_overlap(contact: Contact, force: float) -> float:

@@ -8,14 +8,14 @@ invariant never leaves a half-written result that looks finished.
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import math
 import os
-import ctypes
 import re
 import resource
-import signal
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -33,7 +33,9 @@ from tapcolumn.errors import DumpError, EngineError, TapcolumnError
 from tapcolumn.render import write_deck
 from tapcolumn.scene import DeckParameters, check_segment_time_step
 
-SETTLED_OVERLAP_BOUND = 0.1  # sigma: a settled disk deeper than this in a wall or neighbour is unphysical
+SETTLED_OVERLAP_BOUND = (
+    0.1  # sigma: a settled disk deeper than this in a wall or neighbour is unphysical
+)
 PROGRESS_SECONDS = 10.0
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
 LIGGGHTS_MIN_RESTITUTION = 0.05  # LIGGGHTS 3.8 refuses coefficientRestitution <= 0.05
@@ -291,7 +293,9 @@ def check_invariants(params: DeckParameters, table: pd.DataFrame) -> None:
         where = f"scene {params.name}, tap {row.tap}"
         values = np.concatenate([row.heights, row.xs, [row.V, row.ke_max]])
         if not np.isfinite(values).all():
-            raise EngineError(f"{where}: invariant 'finite' violated (non-finite position or energy)")
+            raise EngineError(
+                f"{where}: invariant 'finite' violated (non-finite position or energy)"
+            )
         # any two disks, not only vertical neighbours: near H = 1 + sqrt(3/4) compressed zigzags
         # bring next-nearest neighbours into contact
         worst = max(row.pair_overlap, row.wall_overlap, any_pair_overlap(row.xs, row.heights))
@@ -301,7 +305,9 @@ def check_invariants(params: DeckParameters, table: pd.DataFrame) -> None:
                 f"(settled overlap {worst:.4g} sigma)"
             )
         if not row.order_ok:
-            raise EngineError(f"{where}: invariant 'vertical order' violated (disks swapped: tunnelling)")
+            raise EngineError(
+                f"{where}: invariant 'vertical order' violated (disks swapped: tunnelling)"
+            )
         if not row.ke_max < params.settle_ke_abs:
             raise EngineError(
                 f"{where}: invariant 'at rest' violated (max disk KE {row.ke_max:.3g} >= "

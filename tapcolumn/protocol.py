@@ -93,5 +93,5 @@ def chain_kinds(config: dict[str, Any], scene: dict[str, Any]) -> list[str]:
 
 
 def chain_seed(base: int, scene_name: str, instance: int, kind: str) -> int:
-    """Seed of a chain's pour and jitter: a stable function of (base seed, scene, instance, kind)."""
+    """Seed of a chain's pour and jitter, a stable function of (base, scene, instance, kind)."""
     return zlib.crc32(f"{base}/{scene_name}/{instance}/{kind}".encode()) + 1

@@ -67,7 +67,7 @@ class DeckParameters:
         return asdict(self)
 
 
-def engine_restitution(params: "DeckParameters") -> float:
+def engine_restitution(params: DeckParameters) -> float:
     """Restitution coefficient handed to the engine for the target effective restitution.
 
     The Hertz law with this damping gives exactly e in continuous time, but velocity-Verlet

@@ -78,8 +78,10 @@ def test_density_gives_equal_total_mass():
 
 def test_exponents_without_sign_read_as_numbers(tmp_path):
     path = tmp_path / "c.yaml"
-    path.write_text("scenes: [{H: 1.5, mu: 1e-5}]\npresets: {mine: {youngs_modulus: 2e7, "
-                    "dt_fraction: 0.05, settle_ke: 1e-8, settle_check_steps: 100, settle_budget: 10}}\n")
+    path.write_text(
+        "scenes: [{H: 1.5, mu: 1e-5}]\npresets: {mine: {youngs_modulus: 2e7, "
+        "dt_fraction: 0.05, settle_ke: 1e-8, settle_check_steps: 100, settle_budget: 10}}\n"
+    )
     study = cfg.load(path)
     assert study["scenes"][0]["mu"] == pytest.approx(1e-5)
     assert study["presets"]["mine"]["youngs_modulus"] == pytest.approx(2e7)

@@ -18,7 +18,11 @@ REPO = Path(__file__).resolve().parent.parent
 def test_committed_decks_are_current():
     study = cfg.load(REPO / "config.yaml")
     files = render_all(study, REPO / "decks")
-    stale = [str(p.relative_to(REPO)) for p, text in files.items() if not p.exists() or p.read_text() != text]
+    stale = [
+        str(p.relative_to(REPO))
+        for p, text in files.items()
+        if not p.exists() or p.read_text() != text
+    ]
     assert not stale, f"stale decks (run `tapcolumn render`): {stale}"
     assert len(files) == 2 * len(study["scenes"])
 

@@ -103,9 +103,7 @@ def liggghts_physics(text: str) -> dict:
     values["mass"] = math.pi * (diameter[0] / 2) ** 2 * density
     values["tangential"] = {" ".join(_after(c, "tangential")) for c in cmds if "model" in c}
     values.update(_common(cmds))
-    values["walls"] = {
-        (c[-2], float(c[-1])) for c in cmds if c[0] == "fix" and c[3] == "wall/gran"
-    }
+    values["walls"] = {(c[-2], float(c[-1])) for c in cmds if c[0] == "fix" and c[3] == "wall/gran"}
     return values
 
 
@@ -173,8 +171,13 @@ def test_decks_of_both_engines_encode_the_same_physics(mu: float) -> None:
     assert lig["walls"] == {("xplane", 0.0), ("xplane", params.H), ("yplane", 0.0)}
     expect_mu = params.mu if params.frictional else 0.0
     assert (lig["N"], lig["E"], lig["nu"], lig["e"], lig["mu"], lig["dt"], lig["g"]) == (
-        params.N, params.youngs, params.poisson, params.restitution_input, expect_mu,
-        params.dt, {params.gravity},
+        params.N,
+        params.youngs,
+        params.poisson,
+        params.restitution_input,
+        expect_mu,
+        params.dt,
+        {params.gravity},
     )
     assert lig["dimension"] == 2
     assert lig["pour"] == [(round(x, 10), round(y, 10), 0.0) for x, y in params.pour_positions]
@@ -338,14 +341,20 @@ def run_slide(params: scene.DeckParameters, v0: float, steps: int, eng: str, wor
     """Velocity of a disk set sliding at v0 along the base, `steps` steps later (slide.in.j2)."""
     wall = contact.disk_contacts(params.mass, scene.RADIUS, params.youngs, params.poisson)[1]
     y = scene.RADIUS - contact.static_overlap(wall, params.mass * params.gravity)
-    deck = environment(eng).get_template("slide.in.j2").render(
-        p=params.as_dict(), s={"x": params.H / 2, "y": y, "vx": v0, "steps": steps}
+    deck = (
+        environment(eng)
+        .get_template("slide.in.j2")
+        .render(p=params.as_dict(), s={"x": params.H / 2, "y": y, "vx": v0, "steps": steps})
     )
     work.mkdir(parents=True, exist_ok=True)
     (work / "in.slide").write_text(deck)
     proc = subprocess.run(
-        engines.command(eng, "in.slide", "log.slide"), cwd=work, capture_output=True, text=True,
-        stdin=subprocess.DEVNULL, check=False,
+        engines.command(eng, "in.slide", "log.slide"),
+        cwd=work,
+        capture_output=True,
+        text=True,
+        stdin=subprocess.DEVNULL,
+        check=False,
     )
     found = [m for line in proc.stdout.splitlines() if (m := _SLIDE_RE.match(line))]
     assert proc.returncode == 0 and found, proc.stdout[-2000:]
@@ -376,8 +385,11 @@ def test_sliding_disk_shows_liggghts_uncapped_tangential_damping(tmp_path: Path)
     g_star = params.youngs / (4.0 * (2.0 - params.poisson) * (1.0 + params.poisson))
     log_e = math.log(params.restitution_input)
     beta = abs(log_e) / math.hypot(log_e, math.pi)
-    gamma_t = 2.0 * math.sqrt(5.0 / 6.0) * beta * math.sqrt(
-        8.0 * g_star * math.sqrt(wall.r_eff * delta) * wall.m_eff
+    gamma_t = (
+        2.0
+        * math.sqrt(5.0 / 6.0)
+        * beta
+        * math.sqrt(8.0 * g_star * math.sqrt(wall.r_eff * delta) * wall.m_eff)
     )
     kick = 0.5 * params.dt * gamma_t * v0 / params.mass
     assert kick > 100 * 1e-4  # the kick is far outside the tolerance (about 0.018 here)
@@ -395,8 +407,12 @@ def test_lammps_chain_continues_from_restart_with_contact_history(tmp_path: Path
     params = short_scene(6, 0.5, CONFIG["preset"], gamma_max=3.0)
     first = run_segment(params, [3.0, 3.0], tmp_path / "seg0", engine="lammps")
     second = run_segment(
-        params, [3.0, 3.0], tmp_path / "seg1", engine="lammps",
-        restart_in=tmp_path / "seg0" / "final.restart", first_tap=2,
+        params,
+        [3.0, 3.0],
+        tmp_path / "seg1",
+        engine="lammps",
+        restart_in=tmp_path / "seg0" / "final.restart",
+        first_tap=2,
     )
     assert first.tap.tolist() == [0, 1] and second.tap.tolist() == [2, 3]
     log = (tmp_path / "seg1" / "log.liggghts").read_text()

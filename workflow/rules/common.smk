@@ -9,8 +9,13 @@ from snakemake.utils import validate
 from tapcolumn import config as tc_config
 from tapcolumn import protocol as tc_protocol
 
+
 # run on the submit host: cost independent of the study (tables and table figures load every tap)
-localrules: all, figures, fig2_analytic
+localrules:
+    all,
+    figures,
+    fig2_analytic,
+
 
 # `from_tables: true` (command line only) rebuilds figures from stored tables: no engine rule
 FROM_TABLES = bool(config.pop("from_tables", False))
@@ -65,9 +70,7 @@ def all_rows():
 
 
 def total_taps() -> int:
-    return sum(
-        len(tc_protocol.schedule(kind, STUDY)) for _, kind, _, _ in chains()
-    )
+    return sum(len(tc_protocol.schedule(kind, STUDY)) for _, kind, _, _ in chains())
 
 
 # the assembled tables hold every tap (list columns included): ~2.3 GB per million taps measured
@@ -94,6 +97,7 @@ FIGURES = [
 if STUDY["steady"]["widths"]:
     FIGURES += ["fig5_histograms", "flat_measure"]
 
+
 def figure_options(figure: str) -> str:
     """Protocol facts a figure cannot read from the tables (e.g. the steady transient)."""
     steady = f"--option transient={STUDY['steady']['transient']}"
@@ -107,7 +111,9 @@ def figure_options(figure: str) -> str:
 # the animation: one tap at MOVIE_GAMMA of the first scene, from its first ramp segment's restart
 MOVIE_GAMMA = 5.0
 MOVIE_SCENE = STUDY["scenes"][0]["name"]
-MOVIE_RESTART = f"{RESULTS}/chains/{MOVIE_SCENE}/{tc_protocol.RAMP}/i0/seg0/final.restart"
+MOVIE_RESTART = (
+    f"{RESULTS}/chains/{MOVIE_SCENE}/{tc_protocol.RAMP}/i0/seg0/final.restart"
+)
 MOVIE_DIR = f"{RESULTS}/movie"
 # engine-made, so absent when rebuilding from tables; cheap (~10 s at the fast preset): default
 MOVIE = [f"{RESULTS}/figures/tap_movie.gif", f"{MOVIE_DIR}/tap_movie_frames.png"]

@@ -43,12 +43,12 @@ for _figure in TABLE_FIGURES:
             pdf=RESULTS + f"/figures/{_figure}.pdf",
         log:
             RESULTS + f"/logs/figures/{_figure}.log",
-        params:
-            figure=_figure,
-            options=figure_options(_figure),
         resources:
             mem_mb=TABLE_MEM_MB,
             runtime=30,
+        params:
+            figure=_figure,
+            options=figure_options(_figure),
         shell:
             "tapcolumn figure {params.figure} --taps {input.taps} --steps {input.steps}"
             " --out {RESULTS}/figures/{params.figure} {params.options} 2> {log}"
@@ -77,7 +77,6 @@ rule report_tables:
         ),
     run:
         import shutil
-
         import pandas as pd
 
         shutil.copyfile(input.config, output.config)

@@ -14,18 +14,19 @@ if not FROM_TABLES:
             taps=SEGMENT_DIR + "/taps.parquet",
         log:
             RESULTS + "/logs/simulate/{scene}/{kind}/i{instance}/seg{segment}.log",
-        params:
-            restart=lambda wc, input: f"--restart {input.restart}" if input.restart else "",
-            config=SNAPSHOT,
         threads: 1
         resources:
             mem_mb=500,
             runtime=60,
+        params:
+            restart=lambda wc, input: (
+                f"--restart {input.restart}" if input.restart else ""
+            ),
+            config=SNAPSHOT,
         shell:
             "tapcolumn segment --config {params.config} --scene {wildcards.scene}"
             " --kind {wildcards.kind} --instance {wildcards.instance} --segment {wildcards.segment}"
             " --out $(dirname {output.taps}) {params.restart} 2> {log}"
-
 
     rule parse_segment:
         input:
@@ -35,12 +36,12 @@ if not FROM_TABLES:
             SEGMENT_DIR + "/rows.parquet",
         log:
             RESULTS + "/logs/parse/{scene}/{kind}/i{instance}/seg{segment}.log",
-        params:
-            config=SNAPSHOT,
         threads: 1
         resources:
             mem_mb=500,
             runtime=10,
+        params:
+            config=SNAPSHOT,
         shell:
             "tapcolumn parse-segment --config {params.config} --scene {wildcards.scene}"
             " --kind {wildcards.kind} --instance {wildcards.instance} --segment {wildcards.segment}"
@@ -56,14 +57,14 @@ if not FROM_TABLES:
             engine_log=MOVIE_DIR + "/log.liggghts",
         log:
             RESULTS + "/logs/simulate/movie_tap.log",
-        params:
-            config=SNAPSHOT,
-            scene=MOVIE_SCENE,
-            gamma=MOVIE_GAMMA,
         threads: 1
         resources:
             mem_mb=500,
             runtime=10,
+        params:
+            config=SNAPSHOT,
+            scene=MOVIE_SCENE,
+            gamma=MOVIE_GAMMA,
         shell:
             "tapcolumn movie --config {params.config} --scene {params.scene}"
             " --gamma {params.gamma} --restart {input.restart}"

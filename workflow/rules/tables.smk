@@ -12,12 +12,12 @@ if not FROM_TABLES:
             timings=RESULTS + "/timings.parquet",
         log:
             RESULTS + "/logs/tables.log",
-        params:
-            config=SNAPSHOT,
         threads: 1
         resources:
             mem_mb=TABLE_MEM_MB,
             runtime=30,
+        params:
+            config=SNAPSHOT,
         shell:
             "tapcolumn tables --config {params.config} --results {RESULTS}"
             " --taps {output.taps} --steps {output.steps} --timings {output.timings} 2> {log}"
