@@ -30,6 +30,7 @@ from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Circle, Patch, Rectangle  # noqa: E402
 
 from analysis import geometry  # noqa: E402
+from analysis.figures.style import save
 
 # shading of a gap's local volume, and its branch vector, by class
 GAP_STYLE = {
@@ -50,15 +51,6 @@ GAP_STYLE = {
 MARGIN = 0.35  # sigma of channel shown outside each wall
 WALL = 0.22  # drawn wall thickness (sigma)
 INCH_PER_SIGMA = 0.26
-
-
-def _save(fig: plt.Figure, out: Path) -> list[Path]:
-    written = [out.with_suffix(".png"), out.with_suffix(".pdf")]
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(written[0], dpi=200)
-    fig.savefig(written[1])
-    plt.close(fig)
-    return written
 
 
 def pick_columns(taps: pd.DataFrame) -> pd.DataFrame:
@@ -198,4 +190,4 @@ def draw(
     **options: object,
 ) -> list[Path]:
     """Draw Fig. 1 from the taps table; write out.png and out.pdf and return their paths."""
-    return _save(columns_figure(taps), Path(out))
+    return save(columns_figure(taps), Path(out))

@@ -19,6 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from analysis import bowles_ashwin as ba  # noqa: E402
+from analysis.figures.style import save
 from analysis.steps import ramp_curves  # noqa: E402
 
 FRICTION_COLOURS = {True: "black", False: "blue"}
@@ -28,15 +29,6 @@ LIMIT_LINES = (
     ("phi_smax", "green", r"$\phi_{S_{max}}$"),
 )
 GAMMA_LABEL = r"$\Gamma$ ($\sqrt{\sigma g}$)"
-
-
-def _save(fig: plt.Figure, out: Path) -> list[Path]:
-    written = [out.with_suffix(".png"), out.with_suffix(".pdf")]
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(written[0], dpi=200)
-    fig.savefig(written[1])
-    plt.close(fig)
-    return written
 
 
 def _legend_rank(label: str) -> tuple[int, str]:
@@ -104,4 +96,4 @@ def draw(
             ncols=2 * ncols,  # four entries do not fit under a single panel
             frameon=False,
         )
-        return _save(fig, out)
+        return save(fig, out)

@@ -22,20 +22,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.ticker import FixedLocator, FormatStrFormatter, NullFormatter  # noqa: E402
 
+from analysis.figures.style import save
 from analysis.scaling import WINDOW, scale_curves  # noqa: E402
 from analysis.steps import ramp_curves  # noqa: E402
 
 COLOURS = ("black", "red", "blue", "green")  # the paper's order of widths
 MARKERS = ("o", "s", "^", "D")
-
-
-def _save(fig: plt.Figure, out: Path) -> list[Path]:
-    written = [out.with_suffix(".png"), out.with_suffix(".pdf")]
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(written[0], dpi=200)
-    fig.savefig(written[1])
-    plt.close(fig)
-    return written
 
 
 def scaled_table(
@@ -96,4 +88,4 @@ def draw(
         ax.set_ylim(-0.05, 1.12)
         fig.legend(loc="outside right upper", frameon=False)
         ax.set_title(f"{'both ramps' if direction == 'all' else direction + '-ramps'}", fontsize=10)
-        return _save(fig, out)
+        return save(fig, out)

@@ -27,20 +27,12 @@ import pandas as pd  # noqa: E402
 
 from analysis import bowles_ashwin as ba  # noqa: E402
 from analysis import ensemble_tests as et  # noqa: E402
+from analysis.figures.style import save
 from analysis.steps import steady_taps  # noqa: E402
 
 DEFAULT_H = 1.846
 BINS_PER_STATE = 4
 FIT_KEYS = ["run", "scene", "H", "N", "mu", "gamma_nominal"]
-
-
-def _save(fig: plt.Figure, out: Path) -> list[Path]:
-    written = [out.with_suffix(".png"), out.with_suffix(".pdf")]
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(written[0], dpi=200)
-    fig.savefig(written[1])
-    plt.close(fig)
-    return written
 
 
 def _transient(value: object) -> int | None:
@@ -186,6 +178,6 @@ def draw(
         handles, labels = axes.flat[0].get_legend_handles_labels()
         fig.legend(handles, labels, loc="outside lower center", ncols=len(labels), frameon=False)
         fig.suptitle(f"$H = {H:g}$, $N = {N}$", fontsize=11)
-        written = _save(fig, out)
+        written = save(fig, out)
     fit_table(taps, transient).to_csv(out.with_suffix(".csv"), index=False)
     return written

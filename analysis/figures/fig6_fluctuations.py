@@ -25,19 +25,11 @@ import pandas as pd  # noqa: E402
 
 from analysis import bowles_ashwin as ba  # noqa: E402
 from analysis.ensemble_tests import exact_fluctuation_curve  # noqa: E402
+from analysis.figures.style import save
 from analysis.steps import fluctuations  # noqa: E402
 
 FRICTION_COLOURS = {True: "red", False: "blue"}
 EXACT_LABEL = "model, exact finite $N$"
-
-
-def _save(fig: plt.Figure, out: Path) -> list[Path]:
-    written = [out.with_suffix(".png"), out.with_suffix(".pdf")]
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(written[0], dpi=200)
-    fig.savefig(written[1])
-    plt.close(fig)
-    return written
 
 
 def _large_n_curve(N: int, H: float, num: int = 600) -> tuple[np.ndarray, np.ndarray]:
@@ -147,4 +139,4 @@ def draw(
             ncols=2 * ncols,  # four entries do not fit under a single panel
             frameon=False,
         )
-        return _save(fig, out)
+        return save(fig, out)

@@ -31,6 +31,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from analysis import ensemble_tests as et  # noqa: E402
+from analysis.figures.style import save
 from analysis.steps import last_taps, steady_taps  # noqa: E402
 
 DEFAULT_H = 1.846
@@ -41,15 +42,6 @@ TESTS = (
     ("pair_p", "s", "'s?s' pairs"),
     ("gof_p", "^", "canonical G"),
 )
-
-
-def _save(fig: plt.Figure, out: Path) -> list[Path]:
-    written = [out.with_suffix(".png"), out.with_suffix(".pdf")]
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(written[0], dpi=200)
-    fig.savefig(written[1])
-    plt.close(fig)
-    return written
 
 
 def select_taps(
@@ -216,4 +208,4 @@ def draw(
         fig.suptitle(f"frictionless {protocol} taps", fontsize=11)
         out.parent.mkdir(parents=True, exist_ok=True)
         table.to_csv(out.with_suffix(".csv"), index=False)
-        return _save(fig, out)
+        return save(fig, out)
