@@ -257,6 +257,8 @@ def tap_rows(
                 "phi_rigid": geometry.packing_fraction(params.N, v_rigid),
                 "V_rigid": v_rigid,
                 "n_stacked": geometry.nearest_class_counts(gaps, params.H),
+                # > 1 sigma: a void under disks jammed between the walls by friction
+                "max_gap": float(gaps.max(initial=0.0)),
                 "gap_code": code,
                 "on_model": geometry.OTHER not in code,
                 "settle_time": rec["settle_checks"] * params.settle_check_steps * params.dt,
