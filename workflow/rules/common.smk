@@ -42,10 +42,10 @@ def write_snapshot(path: str, cfg: dict) -> None:
 write_snapshot(SNAPSHOT, config)
 
 SCENES = {s["name"]: s for s in STUDY["scenes"]}
-CHAIN_DIR = RESULTS + "/chains/{scene}/{kind}/i{instance}"
-SEGMENT_DIR = CHAIN_DIR + "/seg{segment}"
+CHAIN_DIR = f"{RESULTS}/chains/{{scene}}/{{kind}}/i{{instance}}"
+SEGMENT_DIR = f"{CHAIN_DIR}/seg{{segment}}"
 # outputs.settled_dumps: false deletes each segment's dump once its rows are parsed
-SETTLED_DUMP = SEGMENT_DIR + "/settled.dump"
+SETTLED_DUMP = f"{SEGMENT_DIR}/settled.dump"
 if not STUDY["outputs"]["settled_dumps"]:
     SETTLED_DUMP = temp(SETTLED_DUMP)
 
@@ -81,10 +81,8 @@ def previous_restart(wildcards):
     seg = int(wildcards.segment)
     if seg == 0:
         return []
-    return (
-        f"{RESULTS}/chains/{wildcards.scene}/{wildcards.kind}/i{wildcards.instance}"
-        f"/seg{seg - 1}/final.restart"
-    )
+    chain = f"{RESULTS}/chains/{wildcards.scene}/{wildcards.kind}/i{wildcards.instance}"
+    return f"{chain}/seg{seg - 1}/final.restart"
 
 
 FIGURES = [

@@ -4,15 +4,17 @@
 rule fig2_analytic:
     output:
         png=report(
-            RESULTS + "/figures/fig2_analytic.png",
+            f"{RESULTS}/figures/fig2_analytic.png",
             caption="../report/fig2_analytic.rst",
             category="Figures",
         ),
-        pdf=RESULTS + "/figures/fig2_analytic.pdf",
+        pdf=f"{RESULTS}/figures/fig2_analytic.pdf",
     log:
-        RESULTS + "/logs/figures/fig2_analytic.log",
+        f"{RESULTS}/logs/figures/fig2_analytic.log",
+    params:
+        stem=lambda wc, output: output.png.removesuffix(".png"),
     shell:
-        "tapcolumn figure fig2_analytic --out {RESULTS}/figures/fig2_analytic 2> {log}"
+        "tapcolumn figure fig2_analytic --out {params.stem} 2> {log}"
 
 
 # One rule per table figure: a report caption cannot contain wildcards, so the figures that
@@ -32,26 +34,27 @@ for _figure in TABLE_FIGURES:
         name:
             f"table_figure_{_figure}"
         input:
-            taps=RESULTS + "/taps.parquet",
-            steps=RESULTS + "/steps.parquet",
+            taps=f"{RESULTS}/taps.parquet",
+            steps=f"{RESULTS}/steps.parquet",
         output:
             png=report(
-                RESULTS + f"/figures/{_figure}.png",
+                f"{RESULTS}/figures/{_figure}.png",
                 caption=f"../report/{_figure}.rst",
                 category="Figures",
             ),
-            pdf=RESULTS + f"/figures/{_figure}.pdf",
+            pdf=f"{RESULTS}/figures/{_figure}.pdf",
         log:
-            RESULTS + f"/logs/figures/{_figure}.log",
+            f"{RESULTS}/logs/figures/{_figure}.log",
         resources:
             mem_mb=TABLE_MEM_MB,
             runtime=30,
         params:
             figure=_figure,
             options=figure_options(_figure),
+            stem=lambda wc, output: output.png.removesuffix(".png"),
         shell:
             "tapcolumn figure {params.figure} --taps {input.taps} --steps {input.steps}"
-            " --out {RESULTS}/figures/{params.figure} {params.options} 2> {log}"
+            " --out {params.stem} {params.options} 2> {log}"
 
 
 rule figures:
@@ -63,15 +66,15 @@ rule figures:
 rule report_tables:
     input:
         config=SNAPSHOT,
-        steps=RESULTS + "/steps.parquet",
+        steps=f"{RESULTS}/steps.parquet",
     output:
         config=report(
-            RESULTS + "/report/config.yaml",
+            f"{RESULTS}/report/config.yaml",
             caption="../report/config.rst",
             category="Tables",
         ),
         steps=report(
-            RESULTS + "/report/steps.csv",
+            f"{RESULTS}/report/steps.csv",
             caption="../report/steps.rst",
             category="Tables",
         ),
@@ -88,24 +91,26 @@ if not FROM_TABLES:
     # One tap at Gamma = MOVIE_GAMMA from the engine's movie dump (rule movie_tap, simulate.smk).
     rule tap_movie:
         input:
-            dump=MOVIE_DIR + "/movie.dump",
-            taps=MOVIE_DIR + "/taps.parquet",
-            engine_log=MOVIE_DIR + "/log.liggghts",
+            dump=f"{MOVIE_DIR}/movie.dump",
+            taps=f"{MOVIE_DIR}/taps.parquet",
+            engine_log=f"{MOVIE_DIR}/log.liggghts",
         output:
             gif=report(
-                RESULTS + "/figures/tap_movie.gif",
+                f"{RESULTS}/figures/tap_movie.gif",
                 caption="../report/tap_movie.rst",
                 category="Figures",
                 subcategory="Animation",
             ),
             strip=report(
-                MOVIE_DIR + "/tap_movie_frames.png",
+                f"{MOVIE_DIR}/tap_movie_frames.png",
                 caption="../report/tap_movie_frames.rst",
                 category="Figures",
                 subcategory="Animation",
             ),
         log:
-            RESULTS + "/logs/figures/tap_movie.log",
+            f"{RESULTS}/logs/figures/tap_movie.log",
+        params:
+            stem=lambda wc, output: output.gif.removesuffix(".gif"),
         shell:
-            "tapcolumn figure tap_movie --taps {input.taps} --out {RESULTS}/figures/tap_movie"
+            "tapcolumn figure tap_movie --taps {input.taps} --out {params.stem}"
             " --option movie={input.dump} --option strip={output.strip} 2> {log}"

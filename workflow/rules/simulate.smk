@@ -8,12 +8,12 @@ if not FROM_TABLES:
         input:
             restart=previous_restart,
         output:
-            restart=SEGMENT_DIR + "/final.restart",
+            restart=f"{SEGMENT_DIR}/final.restart",
             dump=SETTLED_DUMP,
-            engine_log=SEGMENT_DIR + "/log.liggghts",
-            taps=SEGMENT_DIR + "/taps.parquet",
+            engine_log=f"{SEGMENT_DIR}/log.liggghts",
+            taps=f"{SEGMENT_DIR}/taps.parquet",
         log:
-            RESULTS + "/logs/simulate/{scene}/{kind}/i{instance}/seg{segment}.log",
+            f"{RESULTS}/logs/simulate/{{scene}}/{{kind}}/i{{instance}}/seg{{segment}}.log",
         threads: 1
         resources:
             mem_mb=500,
@@ -30,12 +30,12 @@ if not FROM_TABLES:
 
     rule parse_segment:
         input:
-            dump=SEGMENT_DIR + "/settled.dump",
-            engine_log=SEGMENT_DIR + "/log.liggghts",
+            dump=f"{SEGMENT_DIR}/settled.dump",
+            engine_log=f"{SEGMENT_DIR}/log.liggghts",
         output:
-            SEGMENT_DIR + "/rows.parquet",
+            f"{SEGMENT_DIR}/rows.parquet",
         log:
-            RESULTS + "/logs/parse/{scene}/{kind}/i{instance}/seg{segment}.log",
+            f"{RESULTS}/logs/parse/{{scene}}/{{kind}}/i{{instance}}/seg{{segment}}.log",
         threads: 1
         resources:
             mem_mb=500,
@@ -52,11 +52,11 @@ if not FROM_TABLES:
         input:
             restart=MOVIE_RESTART,
         output:
-            dump=MOVIE_DIR + "/movie.dump",
-            taps=MOVIE_DIR + "/taps.parquet",
-            engine_log=MOVIE_DIR + "/log.liggghts",
+            dump=f"{MOVIE_DIR}/movie.dump",
+            taps=f"{MOVIE_DIR}/taps.parquet",
+            engine_log=f"{MOVIE_DIR}/log.liggghts",
         log:
-            RESULTS + "/logs/simulate/movie_tap.log",
+            f"{RESULTS}/logs/simulate/movie_tap.log",
         threads: 1
         resources:
             mem_mb=500,

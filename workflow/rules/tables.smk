@@ -7,17 +7,18 @@ if not FROM_TABLES:
         input:
             rows=all_rows(),
         output:
-            taps=RESULTS + "/taps.parquet",
-            steps=RESULTS + "/steps.parquet",
-            timings=RESULTS + "/timings.parquet",
+            taps=f"{RESULTS}/taps.parquet",
+            steps=f"{RESULTS}/steps.parquet",
+            timings=f"{RESULTS}/timings.parquet",
         log:
-            RESULTS + "/logs/tables.log",
+            f"{RESULTS}/logs/tables.log",
         threads: 1
         resources:
             mem_mb=TABLE_MEM_MB,
             runtime=30,
         params:
             config=SNAPSHOT,
+            results=RESULTS,
         shell:
-            "tapcolumn tables --config {params.config} --results {RESULTS}"
+            "tapcolumn tables --config {params.config} --results {params.results}"
             " --taps {output.taps} --steps {output.steps} --timings {output.timings} 2> {log}"
