@@ -199,22 +199,19 @@ def test_lowest_restitution_liggghts_accepts(tmp_path):
 
 def test_restitution_0_01_is_refused_by_liggghts_with_one_line(tmp_path):
     """The schema accepts 0 < e <= 1, but LIGGGHTS 3.8 refuses an input restitution <= 0.05
-    when the deck sets its material ('0.05 < coefficientRestitution <= 1 required'), before
-    the first step; e = 0.01 is handed to it as 0.0134 (calibrated). The run stops with that
-    line and leaves nothing finished. (Finding of issue 7: the config check does not know this
-    engine limit, so targets e below about 0.045 pass check-config and fail in the engine.)"""
+    ('0.05 < coefficientRestitution <= 1 required'); e = 0.01 would be handed to it as 0.0135
+    (calibrated), so the runner refuses it before starting the engine, in one line."""
     params = deck(Case(H=1.846, mu=0.5, gamma=20.0, taps=1, restitution=0.01))
     assert params.restitution_input < 0.05
     with pytest.raises(EngineError) as info:
         engine.run_segment(params, [20.0], tmp_path)
     message = str(info.value)
     assert "\n" not in message
-    assert "engine error: ERROR: 0.05 < coefficientRestitution <= 1 required" in message
+    # refused before the engine starts, naming the scene, the restitution and the limit
+    assert "restitution = 0.01 needs engine input" in message
+    assert "LIGGGHTS 3.8 accepts only 0.05 < e <= 1" in message
     assert not any((tmp_path / n).exists() for n in engine.OUTPUTS)
-    assert (
-        "coefficientRestitution peratomtypepair 2 0.01"
-        in (tmp_path / "failed" / "in.tap").read_text()
-    )
+    assert not (tmp_path / "failed").exists()
 
 
 # --- a tall column -------------------------------------------------------------------------------
@@ -269,22 +266,14 @@ def test_tall_frictionless_column_carries_its_weight_to_the_base(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    raises=EngineError,
-    reason="heavy frictionless columns keep a slow collective oscillation and do not settle "
-    "within settle_budget = 200 (not a time-step instability: dt_fraction 0.01 fails alike)",
-)
 def test_heavy_frictionless_tall_column_settles(tmp_path):
-    """Known failure (issue 7): N = 96 frictionless disks of mass 1 (weight 96 m g) at the
-    fast preset stop in the pour with 'not settled after 200.0 time units' (largest disk KE
-    ~1e-3, the threshold is 1e-8): the upper disks keep sliding up and down the frictionless
-    walls together in a slow (period ~1.6) oscillation of the whole column. Not the time step:
-    dt_fraction 0.01 fails alike. Scanning unit-mass columns (seed 1, Gamma = 5): N = 32-72
-    and 88 settle (N = 64 in 199.9 of the 200 time units), N = 80 (first tap) and N = 96
-    (pour) do not; the config's disk mass 24/N settles N = 96 in 109. The failure must stay
-    the clear one-line settling error with nothing finished left behind; if this case starts
-    to settle, strict xfail reports it."""
+    """N = 96 frictionless disks of mass 1 (weight 96 m g) at the fast preset. Before the
+    restitution input was calibrated (0.058 handed to the engine as is) this stopped in the pour
+    with 'not settled after 200.0 time units': the upper disks kept sliding up and down the
+    frictionless walls together in a slow (period ~1.6) oscillation; unit-mass columns of
+    N = 80 failed in the first tap, N = 64 needed 199.9 of the 200 time units. With the
+    calibrated input it settles; it stays here because it is the marginal case of the settle
+    budget. A failure must be the clear one-line settling error with nothing finished left."""
     case = Case(H=1.846, mu=1e-5, N=96, gamma=5.0, taps=1, unit_mass=True)
     try:
         params, table = tap(case, tmp_path)
