@@ -211,6 +211,22 @@ def parse_log(log: Path) -> tuple[int, list[dict[str, float]]]:
     return start_step, records
 
 
+_LOOP_STEPS_RE = re.compile(r"^Loop time of \S+ on \d+ procs for (\d+) steps")
+
+
+def flight_steps(log: Path) -> list[int]:
+    """Steps of each tap's flight run: the first run after TAPCOLUMN_START or a tap record."""
+    flights: list[int] = []
+    waiting = False
+    for line in Path(log).read_text().splitlines():
+        if line.startswith(("TAPCOLUMN_START ", "TAPCOLUMN_TAP ")):
+            waiting = True
+        elif waiting and (m := _LOOP_STEPS_RE.match(line)):
+            flights.append(int(m.group(1)))
+            waiting = False
+    return flights
+
+
 def parse_overlaps(path: Path) -> dict[int, float]:
     """Largest overlap (pair or wall) per tap from the optional overlap monitor."""
     if not path.exists():

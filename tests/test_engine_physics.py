@@ -9,7 +9,6 @@ weigh 1 as well). The whole file takes well under three minutes on one core.
 from __future__ import annotations
 
 import copy
-import re
 from pathlib import Path
 from typing import Any
 
@@ -18,7 +17,7 @@ import pandas as pd
 import pytest
 
 from analysis import bowles_ashwin
-from tapcolumn import calibration, contact, scene
+from tapcolumn import calibration, contact, engine, scene
 from tapcolumn import config as cfg
 from tapcolumn.engine import run_segment
 from tapcolumn.render import render_deck
@@ -90,21 +89,6 @@ def test_discrete_replica_reproduces_engine_restitution(preset: str, kind: str) 
 
 # --- ballistic flight and rest on the base ----------------------------------------------------
 
-_LOOP_STEPS = re.compile(r"^Loop time of \S+ on \d+ procs for (\d+) steps")
-
-
-def flight_steps(log: Path) -> list[int]:
-    """Steps of each tap's flight run: the first run after TAPCOLUMN_START or a tap record."""
-    flights: list[int] = []
-    waiting = False
-    for line in log.read_text().splitlines():
-        if line.startswith(("TAPCOLUMN_START ", "TAPCOLUMN_TAP ")):
-            waiting = True
-        elif waiting and (m := _LOOP_STEPS.match(line)):
-            flights.append(int(m.group(1)))
-            waiting = False
-    return flights
-
 
 @pytest.mark.engine
 def test_flight_lasts_two_v0_over_g_and_single_disk_rests_on_base(tmp_path: Path) -> None:
@@ -113,7 +97,7 @@ def test_flight_lasts_two_v0_over_g_and_single_disk_rests_on_base(tmp_path: Path
     gammas = [0.5, 1.3, 2.0]
     params = short_scene(1, 1e-5, CONFIG["preset"], gamma_max=max(gammas))
     table = run_segment(params, gammas, tmp_path)
-    flights = flight_steps(tmp_path / "log.liggghts")
+    flights = engine.flight_steps(tmp_path / "log.liggghts")
     assert len(flights) == len(gammas)
     for gamma, steps in zip(gammas, flights, strict=True):
         flight_time = 2.0 * gamma / params.gravity

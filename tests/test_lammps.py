@@ -21,7 +21,7 @@ import pandas as pd
 import pytest
 
 from analysis import bowles_ashwin
-from tapcolumn import calibration, contact, engines, scene
+from tapcolumn import calibration, contact, engine, engines, scene
 from tapcolumn import config as cfg
 from tapcolumn.engine import run_segment
 from tapcolumn.render import environment, render_deck
@@ -271,21 +271,6 @@ def test_both_engines_give_the_same_impact(kind: str) -> None:
 
 # --- ballistic flight and rest on the base ----------------------------------------------------
 
-_LOOP_STEPS = re.compile(r"^Loop time of \S+ on \d+ procs for (\d+) steps")
-
-
-def flight_steps(log: Path) -> list[int]:
-    """Steps of each tap's flight run: the first run after TAPCOLUMN_START or a tap record."""
-    flights: list[int] = []
-    waiting = False
-    for line in log.read_text().splitlines():
-        if line.startswith(("TAPCOLUMN_START ", "TAPCOLUMN_TAP ")):
-            waiting = True
-        elif waiting and (m := _LOOP_STEPS.match(line)):
-            flights.append(int(m.group(1)))
-            waiting = False
-    return flights
-
 
 @pytest.mark.engine
 @pytest.mark.lammps
@@ -295,7 +280,7 @@ def test_lammps_flight_lasts_two_v0_over_g_and_disk_rests_on_base(tmp_path: Path
     gammas = [0.5, 1.3, 2.0]
     params = short_scene(1, 1e-5, CONFIG["preset"], gamma_max=max(gammas))
     table = run_segment(params, gammas, tmp_path, engine="lammps")
-    flights = flight_steps(tmp_path / "log.liggghts")
+    flights = engine.flight_steps(tmp_path / "log.liggghts")
     assert flights == [round(2.0 * g / params.gravity / params.dt) for g in gammas]
     checks = np.rint(table.settle_time / (params.settle_check_steps * params.dt)).astype(int)
     assert (table.steps == np.array(flights) + checks * params.settle_check_steps).all()
