@@ -1,0 +1,109 @@
+"""Where a tap's time goes: flight, settling (and its checks), dumps, engine start-up.
+
+H = 1.846, N = 24, mu = 0.5 and 1e-5, Gamma = 1, 5, 20, at the fast and accurate presets: one
+segment of `--taps` taps from a fresh pour. From the engine log: the flight run's loop time, the
+settle runs' loop time and their count (one settle check per run), the pour; the rest of the
+engine process's CPU time (getrusage) is start-up, deck parsing, dumps and between-run setup.
+
+    .venv/bin/python benchmarks/profile_tap.py     # ~5 min on one core
+
+Writes results/benchmarks/profile_tap.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+import tempfile
+from pathlib import Path
+
+import pandas as pd
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+
+from tapcolumn import config as cfg  # noqa: E402
+from tapcolumn import engine, scene  # noqa: E402
+
+OUT = REPO / "results" / "benchmarks"
+LOOP = re.compile(r"^Loop time of (\S+) on \d+ procs for (\d+) steps")
+
+
+def split_log(log: Path) -> dict[str, float]:
+    """Loop seconds and steps of the pour, the flights and the settle runs of a segment log."""
+    out = {
+        "pour_s": 0.0,
+        "flight_s": 0.0,
+        "flight_steps": 0,
+        "settle_s": 0.0,
+        "settle_runs": 0,
+        "settle_steps": 0,
+        "loop_s": 0.0,
+        "engine_cpu_s": 0.0,
+    }
+    phase = "pour"
+    for line in log.read_text().splitlines():
+        if line.startswith(("TAPCOLUMN_START", "TAPCOLUMN_TAP")):
+            phase = "flight"
+        elif line.startswith("TAPCOLUMN_CPU "):
+            out["engine_cpu_s"] = float(line.split()[1])
+        elif m := LOOP.match(line):
+            sec, steps = float(m.group(1)), int(m.group(2))
+            out["loop_s"] += sec
+            if phase == "pour":
+                out["pour_s"] += sec
+            elif phase == "flight":
+                out["flight_s"] += sec
+                out["flight_steps"] += steps
+                phase = "settle"
+            else:
+                out["settle_s"] += sec
+                out["settle_runs"] += 1
+                out["settle_steps"] += steps
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--taps", type=int, default=3)
+    ap.add_argument("--presets", nargs="+", default=["fast", "accurate"])
+    args = ap.parse_args(argv)
+    study = cfg.load(REPO / "config.yaml")
+    rows = []
+    for preset in args.presets:
+        for mu in (0.5, 1e-5):
+            sc = cfg.derive_scene({"H": 1.846, "mu": mu}, study)
+            params = scene.deck_parameters(sc, study, preset_name=preset, seed=7)
+            for gamma in (1.0, 5.0, 20.0):
+                with tempfile.TemporaryDirectory() as tmp:
+                    engine.run_segment(params, [gamma] * args.taps, Path(tmp))
+                    parts = split_log(Path(tmp) / "log.liggghts")
+                n = args.taps
+                other = max(parts["engine_cpu_s"] - parts["loop_s"], 0.0)
+                rows.append(
+                    {
+                        "preset": preset,
+                        "mu": mu,
+                        "gamma": gamma,
+                        "flight_s_per_tap": parts["flight_s"] / n,
+                        "settle_s_per_tap": parts["settle_s"] / n,
+                        "settle_checks_per_tap": parts["settle_runs"] / n,
+                        "flight_share": parts["flight_s"] / (parts["flight_s"] + parts["settle_s"]),
+                        "pour_s": parts["pour_s"],
+                        "startup_dumps_setup_s": other,
+                        "us_per_step": 1e6
+                        * (parts["flight_s"] + parts["settle_s"])
+                        / (parts["flight_steps"] + parts["settle_steps"]),
+                    }
+                )
+                print(rows[-1], flush=True)
+    md = pd.DataFrame(rows).to_markdown(index=False, floatfmt=".3g")
+    OUT.mkdir(parents=True, exist_ok=True)
+    (OUT / "profile_tap.md").write_text(md + "\n")
+    print(md)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
