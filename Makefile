@@ -39,8 +39,10 @@ run: venv engine
 report: venv
 	$(BIN)/snakemake --profile workflow/profiles/default --configfile $(CONFIG) --report results/report.zip
 
+# every figure from the stored tables (results/<run>/taps.parquet, steps.parquet): no engine runs
 figures: venv
-	$(BIN)/snakemake --profile workflow/profiles/default --configfile $(CONFIG) --cores $(CORES) figures
+	$(BIN)/snakemake figures --profile workflow/profiles/default --cores $(CORES) \
+	  --configfile $(CONFIG) --config from_tables=true
 
 # everything: engine, workflow and SLURM tests included (CI runs this via .ci/run)
 test: venv engine slurm-deps
