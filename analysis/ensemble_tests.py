@@ -258,6 +258,23 @@ def _pooled(values: NDArray[np.float64], groups: list[list[int]]) -> NDArray[np.
     return np.array([values[g].sum() for g in groups], dtype=float)
 
 
+def _pooled_counts(
+    observed: ArrayLike, probabilities: ArrayLike, fitted: int, min_expected: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64], int, float | None]:
+    """Observed and expected counts with sparse bins pooled, the dof, and the statistic's value
+    when it is degenerate (NaN without a degree of freedom, inf for counts where E = 0)."""
+    o = np.asarray(observed, dtype=float)
+    e = o.sum() * np.asarray(probabilities, dtype=float)
+    groups = pool_sparse(e, min_expected)
+    o, e = _pooled(o, groups), _pooled(e, groups)
+    dof = len(groups) - 1 - fitted
+    if dof < 1:
+        return o, e, 0, math.nan
+    if np.any((e == 0) & (o > 0)):
+        return o, e, dof, math.inf
+    return o, e, dof, None
+
+
 def pearson_test(
     observed: ArrayLike,
     probabilities: ArrayLike,
@@ -265,15 +282,9 @@ def pearson_test(
     min_expected: float = MIN_EXPECTED,
 ) -> tuple[float, int]:
     """Pearson chi^2 of category counts vs probabilities, sparse bins pooled: (stat, dof)."""
-    o = np.asarray(observed, dtype=float)
-    e = o.sum() * np.asarray(probabilities, dtype=float)
-    groups = pool_sparse(e, min_expected)
-    o, e = _pooled(o, groups), _pooled(e, groups)
-    dof = len(groups) - 1 - fitted
-    if dof < 1:
-        return math.nan, 0
-    if np.any((e == 0) & (o > 0)):
-        return math.inf, dof
+    o, e, dof, degenerate = _pooled_counts(observed, probabilities, fitted, min_expected)
+    if degenerate is not None:
+        return degenerate, dof
     keep = e > 0
     return float((((o - e) ** 2)[keep] / e[keep]).sum()), dof
 
@@ -285,15 +296,9 @@ def g_test(
     min_expected: float = MIN_EXPECTED,
 ) -> tuple[float, int]:
     """Likelihood-ratio G = 2 sum O ln(O/E), sparse bins pooled: (stat, dof = bins - 1 - fitted)."""
-    o = np.asarray(observed, dtype=float)
-    e = o.sum() * np.asarray(probabilities, dtype=float)
-    groups = pool_sparse(e, min_expected)
-    o, e = _pooled(o, groups), _pooled(e, groups)
-    dof = len(groups) - 1 - fitted
-    if dof < 1:
-        return math.nan, 0
-    if np.any((e == 0) & (o > 0)):
-        return math.inf, dof
+    o, e, dof, degenerate = _pooled_counts(observed, probabilities, fitted, min_expected)
+    if degenerate is not None:
+        return degenerate, dof
     keep = o > 0
     return float(2.0 * (o[keep] * np.log(o[keep] / e[keep])).sum()), dof
 

@@ -8,7 +8,6 @@ Horizontal lines: the model's large-N phi_max (red), phi_min (blue) and phi_Smax
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import matplotlib
@@ -19,7 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from analysis import bowles_ashwin as ba  # noqa: E402
-from analysis.figures.style import save
+from analysis.figures.style import save, width_panels
 from analysis.steps import ramp_curves  # noqa: E402
 
 FRICTION_COLOURS = {True: "black", False: "blue"}
@@ -52,12 +51,9 @@ def draw(
     out = Path(out)
     curves = ramp_curves(steps)
     widths = sorted(curves["H"].unique())
-    ncols = min(2, len(widths))
-    nrows = math.ceil(len(widths) / ncols)
     with plt.rc_context({"font.size": 11, "legend.fontsize": 8.5}):
-        fig, axes = plt.subplots(
-            nrows, ncols, figsize=(4.6 * ncols, 3.6 * nrows), layout="constrained", squeeze=False
-        )
+        fig, axes = width_panels(widths)
+        ncols = axes.shape[1]
         for k, (ax, H) in enumerate(zip(axes.flat, widths, strict=False)):
             for (frictional, direction), c in curves[curves["H"] == H].groupby(
                 ["frictional", "direction"], sort=True

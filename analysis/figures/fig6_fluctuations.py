@@ -12,7 +12,6 @@ is what an N-disk column in the Edwards ensemble would show.  The arrow marks ph
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import matplotlib
@@ -25,7 +24,7 @@ import pandas as pd  # noqa: E402
 
 from analysis import bowles_ashwin as ba  # noqa: E402
 from analysis.ensemble_tests import exact_fluctuation_curve  # noqa: E402
-from analysis.figures.style import save
+from analysis.figures.style import save, width_panels
 from analysis.steps import fluctuations  # noqa: E402
 
 FRICTION_COLOURS = {True: "red", False: "blue"}
@@ -60,12 +59,9 @@ def draw(
     out = Path(out)
     points = fluctuations(steps)
     widths = sorted(points["H"].unique())
-    ncols = min(2, len(widths))
-    nrows = math.ceil(len(widths) / ncols)
     with plt.rc_context({"font.size": 11, "legend.fontsize": 8.5}):
-        fig, axes = plt.subplots(
-            nrows, ncols, figsize=(4.6 * ncols, 3.6 * nrows), layout="constrained", squeeze=False
-        )
+        fig, axes = width_panels(widths)
+        ncols = axes.shape[1]
         for k, (ax, H) in enumerate(zip(axes.flat, widths, strict=False)):
             at_h = points[points["H"] == H]
             for (frictional, direction), c in sorted(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import matplotlib
@@ -10,6 +11,15 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 GAMMA_LABEL = r"$\Gamma$ ($\sqrt{\sigma g}$)"
+
+
+def width_panels(widths: list[float]) -> tuple[plt.Figure, object]:
+    """One panel per channel width, two columns, at paper size (axes array, never squeezed)."""
+    ncols = min(2, len(widths))
+    nrows = math.ceil(len(widths) / ncols)
+    return plt.subplots(
+        nrows, ncols, figsize=(4.6 * ncols, 3.6 * nrows), layout="constrained", squeeze=False
+    )
 
 
 def save(fig: plt.Figure, out: Path) -> list[Path]:
