@@ -34,13 +34,15 @@ def preset_table(summary: pd.DataFrame, presets: dict[str, dict[str, Any]]) -> s
     rows = preset_rows(summary, presets)
     lines = [
         "| preset | E | dt / t_c | settle KE | overlap bias of measured φ | "
-        "mean abs(φ_rigid − φ_∞) (s.e.m.) | largest settled overlap (σ) | CPU s / tap |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        "mean abs(φ_rigid − φ_∞) (s.e.m.) | largest settled overlap (σ) | e_eff (v = 0.1–40) | "
+        "CPU s / tap |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in rows.itertuples():
         lines.append(
             f"| {r.preset} | {r.youngs_modulus:.0e} | {r.dt_fraction:g} | {r.settle_ke:.0e} | "
             f"{r.overlap_bias:.4f} | {r.abs_error_rigid:.4f} ({r.phi_sem:.4f}) | "
-            f"{r.max_settled_overlap:.4f} | {r.cpu_per_tap:.2f} |"
+            f"{r.max_settled_overlap:.4f} | {r.e_eff_min:.4f}–{r.e_eff_max:.4f} | "
+            f"{r.cpu_per_tap:.2f} |"
         )
     return "\n".join(lines)

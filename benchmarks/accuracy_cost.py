@@ -15,6 +15,7 @@ phi_inf; each setting's error is its mean phi minus phi_inf.
 
     .venv/bin/python benchmarks/accuracy_cost.py            # the study (~20 min on one core)
     .venv/bin/python benchmarks/accuracy_cost.py --quick    # a 2-minute smoke of the script
+    .venv/bin/python benchmarks/accuracy_cost.py --resummarise  # summary from the stored table
 
 Writes results/benchmarks/accuracy_cost.{parquet,csv,md,png} and a copy of the table to
 benchmarks/accuracy_cost.csv (committed: tests check the presets against it).
@@ -64,11 +65,27 @@ def setting_name(s: dict[str, float]) -> str:
     return f"E{s['youngs_modulus']:.0e}_dt{s['dt_fraction']:g}_ke{s['settle_ke']:.0e}"
 
 
-def run_chain(h: float, mu: float, gamma: float, setting: dict, n_taps: int, seed: int) -> dict:
+def study_params(h: float, mu: float, setting: dict, seed: int = 1) -> scene.DeckParameters:
+    """Deck parameters of one study setting (the Gamma = 20 time step, as the ramp's)."""
     study = cfg.load(REPO / "config.yaml")
-    study["presets"]["study"] = dict(setting)
+    study["presets"]["study"] = {**BASE, **setting}
     sc = cfg.derive_scene({"H": h, "mu": mu}, study)
-    params = scene.deck_parameters(sc, study, seed=seed, preset_name="study", gamma_max=20.0)
+    return scene.deck_parameters(sc, study, seed=seed, preset_name="study", gamma_max=20.0)
+
+
+def restitution_range(h: float, mu: float, setting: dict) -> tuple[float, float]:
+    """Smallest and largest effective restitution of the setting's deck over impact speeds
+    0.1-40, base and pair impacts (calibration replay of the engine's arithmetic, which
+    tests/test_engine_physics.py checks against the engine to 1e-6)."""
+    from tapcolumn.calibration import restitution_spread
+
+    params = study_params(h, mu, setting)
+    values = restitution_spread(params.restitution_input, params)
+    return min(values), max(values)
+
+
+def run_chain(h: float, mu: float, gamma: float, setting: dict, n_taps: int, seed: int) -> dict:
+    params = study_params(h, mu, setting, seed)
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.process_time()
         table = engine.run_segment(params, [gamma] * n_taps, Path(tmp))
@@ -181,7 +198,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--chains", type=int, default=3, help="independent pours per cell")
     ap.add_argument("--taps", type=int, default=4, help="taps per chain, transient included")
     ap.add_argument("--transient", type=int, default=1)
+    ap.add_argument(
+        "--resummarise", action="store_true", help="rebuild the summary from the stored table"
+    )
     args = ap.parse_args(argv)
+    if args.resummarise:
+        write(pd.read_csv(STORED))
+        return 0
     scenes = SCENES[:2] if args.quick else SCENES
     chains = 2 if args.quick else args.chains
     rows = []
@@ -213,6 +236,28 @@ def main(argv: list[str] | None = None) -> int:
         table = table.merge(rigid_limit(table, col), on=["H", "mu", "gamma"], how="left")
     table["error"] = table.phi_mean - table.phi_rigid_mean_inf
     table["error_rigid"] = table.phi_rigid_mean - table.phi_rigid_mean_inf
+    write(table, quick=args.quick)
+    return 0
+
+
+def with_restitution(table: pd.DataFrame) -> pd.DataFrame:
+    """The table with each row's effective restitution range (e_eff_min, e_eff_max)."""
+    keys = ["youngs_modulus", "dt_fraction", "settle_ke", "H", "mu"]
+    ranges = {}
+    for key in table[keys].drop_duplicates().itertuples(index=False):
+        setting = {"youngs_modulus": key[0], "dt_fraction": key[1], "settle_ke": key[2]}
+        ranges[tuple(key)] = restitution_range(key[3], key[4], setting)
+    table = table.copy()
+    lookup = [ranges[tuple(k)] for k in table[keys].itertuples(index=False)]
+    table["e_eff_min"] = [r[0] for r in lookup]
+    table["e_eff_max"] = [r[1] for r in lookup]
+    return table
+
+
+def write(table: pd.DataFrame, quick: bool = False) -> None:
+    """Summary per setting, plot and tables (stored copies too unless `quick`)."""
+    if "e_eff_min" not in table:
+        table = with_restitution(table)
     summary = (
         table.assign(abs_error=table.error.abs(), abs_error_rigid=table.error_rigid.abs())
         .groupby(["setting", "youngs_modulus", "dt_fraction", "settle_ke"], as_index=False)
@@ -224,6 +269,8 @@ def main(argv: list[str] | None = None) -> int:
             phi_sem=("phi_rigid_sem", "mean"),
             cpu_per_tap=("cpu_per_tap", "mean"),
             max_settled_overlap=("max_settled_overlap", "max"),
+            e_eff_min=("e_eff_min", "min"),
+            e_eff_max=("e_eff_max", "max"),
         )
     )
     summary["pareto"] = pareto(summary)
@@ -231,14 +278,13 @@ def main(argv: list[str] | None = None) -> int:
     table.to_parquet(OUT / "accuracy_cost.parquet", index=False)
     table.to_csv(OUT / "accuracy_cost.csv", index=False)
     summary.to_csv(OUT / "accuracy_cost_summary.csv", index=False)
-    if not args.quick:
+    if not quick:
         table.to_csv(STORED, index=False)
         summary.to_csv(STORED.with_name("accuracy_cost_summary.csv"), index=False)
     md = summary.sort_values("cpu_per_tap").to_markdown(index=False, floatfmt=".4g")
     (OUT / "accuracy_cost.md").write_text(md + "\n")
     plot(summary, OUT / "accuracy_cost.png")
     print(md)
-    return 0
 
 
 if __name__ == "__main__":

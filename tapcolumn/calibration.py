@@ -184,6 +184,17 @@ def impact_contact(params: DeckParameters, kind: str) -> contact.Contact:
     return wall_and_pair[1] if kind == "base" else wall_and_pair[0]
 
 
+def restitution_spread(
+    e_input: float, params: DeckParameters, speeds: tuple[float, ...] = (0.1, 1.0, 10.0, 40.0)
+) -> list[float]:
+    """Discrete e_eff of base and pair impacts at `speeds` for engine input `e_input`."""
+    return [
+        discrete_restitution(e_input, v, impact_contact(params, kind), params.dt)
+        for v in speeds
+        for kind in KINDS
+    ]
+
+
 def centred_restitution_input(
     target: float, params: DeckParameters, speeds: tuple[float, ...] = (0.1, 1.0, 10.0, 40.0)
 ) -> float:
@@ -194,11 +205,7 @@ def centred_restitution_input(
     """
 
     def offset(e_input: float) -> float:
-        values = [
-            discrete_restitution(e_input, v, impact_contact(params, kind), params.dt)
-            for v in speeds
-            for kind in KINDS
-        ]
+        values = restitution_spread(e_input, params, speeds)
         return 0.5 * (min(values) + max(values)) - target
 
     return float(brentq(offset, target, min(1.0, 2.0 * target), xtol=1e-8))
