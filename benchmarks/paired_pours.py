@@ -1,29 +1,28 @@
-"""Many independent pours, the same pours at every accuracy setting: errors resolved to 0.002.
+"""Mean phi at H = 1.846 to a standard error of 0.002: independent pours until it is reached.
 
-Deterministic, very inelastic taps lock a chain into one packing, so a mean phi at one Gamma is
-a mean over independent pours (issue 6). At H = 1.846 the pour-to-pour spread of phi is
-0.02-0.04, so a standard error of 0.002 in mean phi takes 100-400 pours per cell. What a
-setting gets wrong, though, is a *difference* from the rigid limit, and that is measured far more
-cheaply on paired samples: pour p (seed p) is tapped at every setting, so the per-pour
-difference is zero wherever the setting does not change the packing.
+Deterministic, very inelastic taps lock a chain into one packing, and the tap map is chaotic
+(a round-off difference in one flight gives another packing at the landing), so one pour gives
+one sample of phi at a Gamma and its spread over pours is the ensemble's width: 0.02-0.05 at
+H = 1.846, N = 24. A standard error of 0.002 takes (spread / 0.002)^2 = 100-750 pours per
+setting and cell (issue 6).
 
-Per pour and setting: a fresh pour, `--taps` taps at Gamma, the last `--record` of them kept
-(mean phi_rigid, the last tap's gap sequence). Per setting and cell (mu, Gamma):
-- mean phi_rigid and its s.e. over pours (the unpaired error bar);
-- the paired difference from the stiffest setting, mean and s.e.;
-- its error against the rigid limit: the paired differences are fitted linearly in E^(-2/5)
-  (Hertz overlap scaling) over the stiffness sweep at the base time step, the intercept is the
-  rigid limit, and the error bar comes from a bootstrap over pours;
-- how often the last gap sequence differs from the stiffest setting's (same pour);
-- engine CPU seconds per tap.
+Per pour and setting: a fresh pour (seed p), `--taps` taps at Gamma, the last one's overlap-free
+phi_rigid and gap sequence kept. Pours are added in rounds of `--round` to every (setting, mu,
+Gamma) whose standard error is still above `--target-sem`, up to `--max-pours`. Pour p is the
+same pour at every setting, so the table also has the paired comparison with the stiffest
+setting (difference, and how often the gap sequence differs), and each setting's error against
+the rigid limit: a weighted linear fit of mean phi_rigid in E^(-2/5) (Hertz overlap scaling)
+over the stiffness sweep at the base time step, error bars by a bootstrap over pours.
 
-    .venv/bin/python benchmarks/paired_pours.py --pours 60      # ~1 h on one core
-    .venv/bin/python benchmarks/paired_pours.py --quick         # 2-minute smoke of the script
+    .venv/bin/python benchmarks/paired_pours.py --workers 2            # ~1 h on two cores
+    .venv/bin/python benchmarks/paired_pours.py --settings E1e+07_dt0.05 E4e+08_dt0.05
+    .venv/bin/python benchmarks/paired_pours.py --quick                # 1-minute smoke
+    .venv/bin/python benchmarks/paired_pours.py --summary-only         # table from the cache
 
-Runs are cached one row per (setting, cell, pour) in results/benchmarks/paired_pours_runs.csv, so
-a stopped study resumes where it stopped and `--pours` can be raised later. Writes
-results/benchmarks/paired_pours.{csv,md} and copies both tables to benchmarks/ (committed: the
-README and tests/test_presets.py read them).
+Runs are cached one row per (setting, mu, Gamma, pour) in results/benchmarks/
+paired_pours_runs.csv, so a stopped study resumes where it stopped. Writes
+results/benchmarks/paired_pours.{csv,md} and copies the runs and the table to benchmarks/
+(committed: the README reports them). On a cluster node: --workers $SLURM_CPUS_PER_TASK.
 """
 
 from __future__ import annotations
@@ -43,6 +42,7 @@ sys.path.insert(0, str(REPO))
 
 from tapcolumn import config as cfg  # noqa: E402
 from tapcolumn import engine, scene  # noqa: E402
+from tapcolumn.errors import EngineError  # noqa: E402
 
 OUT = REPO / "results" / "benchmarks"
 CACHE = OUT / "paired_pours_runs.csv"
@@ -59,130 +59,198 @@ REFERENCE = "E4e+08_dt0.05"  # the stiffest setting: paired differences are take
 H = 1.846
 MUS = (0.5, 1e-5)
 FIRST_SEED = 1001
+COLUMNS = [  # of the run cache, in this order (a failed run leaves the measured ones empty)
+    "setting",
+    "youngs_modulus",
+    "dt_fraction",
+    "mu",
+    "gamma",
+    "seed",
+    "failure",
+    "phi_rigid",
+    "phi",
+    "gap_code",
+    "cpu_per_tap",
+    "steps_per_tap",
+]
 
 
 def setting_name(s: dict[str, float]) -> str:
     return f"E{s['youngs_modulus']:.0e}_dt{s['dt_fraction']:g}"
 
 
-def run_one(job: tuple[dict, float, float, int, int, int]) -> dict:
-    setting, mu, gamma, seed, n_taps, record = job
+def run_one(job: tuple[dict, float, float, int, int]) -> dict:
+    setting, mu, gamma, seed, n_taps = job
     study = cfg.load(REPO / "config.yaml")
     study["presets"]["study"] = dict(setting)
     sc = cfg.derive_scene({"H": H, "mu": mu}, study)
     params = scene.deck_parameters(sc, study, seed=seed, preset_name="study", gamma_max=20.0)
-    with tempfile.TemporaryDirectory() as tmp:
-        table = engine.run_segment(params, [gamma] * n_taps, Path(tmp))
-    kept = table.iloc[-record:]
-    return {
+    key = {
         "setting": setting_name(setting),
         "youngs_modulus": setting["youngs_modulus"],
         "dt_fraction": setting["dt_fraction"],
         "mu": mu,
         "gamma": gamma,
         "seed": seed,
-        "phi_rigid": float(kept.phi_rigid.mean()),
-        "phi": float(kept.phi.mean()),
+    }
+    with tempfile.TemporaryDirectory() as tmp:
+        try:
+            table = engine.run_segment(params, [gamma] * n_taps, Path(tmp))
+        except EngineError as exc:  # e.g. a disk that never settles: a failed pour, kept as one
+            return {**key, "phi_rigid": math.nan, "failure": str(exc)}
+    return {
+        **key,
+        "failure": "",
+        "phi_rigid": float(table.phi_rigid.iloc[-1]),
+        "phi": float(table.phi.iloc[-1]),
         "gap_code": str(table.gap_code.iloc[-1]),
         "cpu_per_tap": float(table.cpu_seconds.mean()),
         "steps_per_tap": float(table.steps.mean()),
     }
 
 
-def paired_summary(runs: pd.DataFrame, n_boot: int = 2000, rng_seed: int = 7) -> pd.DataFrame:
-    """Per (setting, mu, gamma): unpaired and paired statistics over the pours all settings ran."""
+def sem(values: pd.Series | np.ndarray) -> float:
+    v = np.asarray(values, dtype=float)
+    return float(v.std(ddof=1) / math.sqrt(len(v))) if len(v) > 1 else math.inf
+
+
+def rigid_limit(means: np.ndarray, sems: np.ndarray, youngs: np.ndarray) -> float:
+    """Intercept of the weighted linear fit of mean phi in E^(-2/5) (the E -> infinity value)."""
+    x = youngs**-0.4
+    if len(x) < 2:
+        return float(means[0])
+    return float(np.polyfit(x, means, 1, w=1.0 / np.maximum(sems, 1e-6))[1])
+
+
+def cell_summary(cell: pd.DataFrame, rng: np.random.Generator, n_boot: int) -> list[dict]:
+    """Rows of one (mu, Gamma): each setting's mean over its pours, paired and rigid-limit terms."""
+    by = {s: g.set_index("seed") for s, g in cell.groupby("setting")}
+    meta = cell.drop_duplicates("setting").set_index("setting")
+    sweep = [s for s in by if meta.loc[s, "dt_fraction"] == BASE["dt_fraction"]]
+    youngs = meta.loc[sweep, "youngs_modulus"].to_numpy(dtype=float)
+    means = np.array([by[s].phi_rigid.mean() for s in sweep])
+    sems = np.array([sem(by[s].phi_rigid) for s in sweep])
+    phi_inf = rigid_limit(means, sems, youngs)
+    # bootstrap over each setting's pours: the rigid limit and every setting's error against it
+    boot_inf = np.empty(n_boot)
+    boot_mean = {s: np.empty(n_boot) for s in by}
+    for b in range(n_boot):
+        for s, g in by.items():
+            v = g.phi_rigid.to_numpy()
+            boot_mean[s][b] = v[rng.integers(0, len(v), len(v))].mean()
+        m = np.array([boot_mean[s][b] for s in sweep])
+        boot_inf[b] = rigid_limit(m, sems, youngs)
     rows = []
+    ref = by.get(REFERENCE)
+    for s, g in by.items():
+        row = {
+            "setting": s,
+            "youngs_modulus": meta.loc[s, "youngs_modulus"],
+            "dt_fraction": meta.loc[s, "dt_fraction"],
+            "H": H,
+            "mu": cell.mu.iloc[0],
+            "gamma": cell.gamma.iloc[0],
+            "pours": len(g),
+            "phi_rigid_mean": float(g.phi_rigid.mean()),
+            "phi_rigid_std": float(g.phi_rigid.std(ddof=1)),
+            "phi_rigid_sem": sem(g.phi_rigid),
+            "phi_inf": phi_inf,
+            "phi_inf_sem": float(boot_inf.std(ddof=1)),
+            "error_rigid": float(g.phi_rigid.mean() - phi_inf),
+            "error_rigid_sem": float((boot_mean[s] - boot_inf).std(ddof=1)),
+            "cpu_per_tap": float(g.cpu_per_tap.mean()),
+        }
+        if ref is not None:
+            common = g.index.intersection(ref.index)
+            diff = g.phi_rigid[common] - ref.phi_rigid[common]
+            row["paired_pours"] = len(common)
+            row["paired_diff"] = float(diff.mean())
+            row["paired_diff_sem"] = sem(diff) if s != REFERENCE else 0.0
+            row["gap_sequence_differs"] = float((g.gap_code[common] != ref.gap_code[common]).mean())
+        rows.append(row)
+    return rows
+
+
+def summarise(runs: pd.DataFrame, n_boot: int = 1000, rng_seed: int = 7) -> pd.DataFrame:
+    """cell_summary of every (mu, Gamma) over the pours that ran; failed ones are counted."""
     rng = np.random.default_rng(rng_seed)
-    for (mu, gamma), cell in runs.groupby(["mu", "gamma"]):
-        wide = cell.pivot_table(index="seed", columns="setting", values="phi_rigid")
-        codes = cell.pivot(index="seed", columns="setting", values="gap_code")
-        wide = wide.dropna()  # pours every setting has finished
-        codes = codes.loc[wide.index]
-        p = len(wide)
-        if p < 2 or REFERENCE not in wide:
-            continue
-        diff = wide.sub(wide[REFERENCE], axis=0)
-        meta = cell.drop_duplicates("setting").set_index("setting")
-        sweep = [s for s in wide.columns if meta.loc[s, "dt_fraction"] == BASE["dt_fraction"]]
-        x = meta.loc[sweep, "youngs_modulus"].to_numpy() ** -0.4
+    rows = []
+    failed = runs.phi_rigid.isna()
+    for _, cell in runs[~failed].groupby(["mu", "gamma"]):
+        rows += cell_summary(cell, rng, n_boot)
+    table = pd.DataFrame(rows)
+    counts = runs[failed].groupby(["setting", "mu", "gamma"]).size().rename("failed_pours")
+    table = table.merge(counts.reset_index(), on=["setting", "mu", "gamma"], how="left")
+    table["failed_pours"] = table.failed_pours.fillna(0).astype(int)
+    return table
 
-        def limit(d: pd.DataFrame) -> float:
-            return float(np.polyfit(x, d[sweep].mean().to_numpy(), 1)[1])
 
-        d_inf = limit(diff)
-        # bootstrap over pours: the rigid limit and each setting's error against it
-        boot_limit = np.empty(n_boot)
-        boot_error = np.empty((n_boot, len(wide.columns)))
-        for b in range(n_boot):
-            sample = diff.iloc[rng.integers(0, p, p)]
-            boot_limit[b] = limit(sample)
-            boot_error[b] = sample.mean().to_numpy() - boot_limit[b]
-        error_sem = dict(zip(wide.columns, boot_error.std(axis=0, ddof=1), strict=True))
-        cpu = cell.groupby("setting").cpu_per_tap.mean()
-        for s in wide.columns:
-            rows.append(
-                {
-                    "setting": s,
-                    "youngs_modulus": meta.loc[s, "youngs_modulus"],
-                    "dt_fraction": meta.loc[s, "dt_fraction"],
-                    "H": H,
-                    "mu": mu,
-                    "gamma": gamma,
-                    "pours": p,
-                    "phi_rigid_mean": float(wide[s].mean()),
-                    "phi_rigid_sem": float(wide[s].std(ddof=1) / math.sqrt(p)),
-                    "paired_diff": float(diff[s].mean()),
-                    "paired_diff_sem": float(diff[s].std(ddof=1) / math.sqrt(p)),
-                    "rigid_limit_diff": d_inf,
-                    "rigid_limit_sem": float(boot_limit.std(ddof=1)),
-                    "error_rigid": float(diff[s].mean() - d_inf),
-                    "error_rigid_sem": float(error_sem[s]),
-                    "gap_sequence_differs": float((codes[s] != codes[REFERENCE]).mean()),
-                    "cpu_per_tap": float(cpu[s]),
-                }
-            )
-    return pd.DataFrame(rows)
+def next_round(
+    runs: pd.DataFrame, settings: list[dict], gammas: list[float], args: argparse.Namespace
+) -> list[tuple]:
+    """Jobs of the next round: `--round` more pours for every cell above the target s.e."""
+    jobs = []
+    for s in settings:
+        for gamma in gammas:
+            for mu in MUS:
+                done = runs[
+                    (runs.setting == setting_name(s)) & (runs.mu == mu) & (runs.gamma == gamma)
+                ]
+                ok = done.phi_rigid.dropna()
+                if len(done) >= args.max_pours:
+                    continue
+                if len(ok) >= args.min_pours and sem(ok) <= args.target_sem:
+                    continue
+                have = set(done.seed)
+                seeds = [seed for seed in range(FIRST_SEED, FIRST_SEED + args.max_pours)]
+                todo = [seed for seed in seeds if seed not in have][: args.round]
+                jobs += [(s, mu, gamma, seed, args.taps) for seed in todo]
+    return sorted(jobs, key=lambda j: j[3])  # pour by pour: whole paired sets first
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--pours", type=int, default=60, help="independent pours per cell")
+    ap.add_argument("--target-sem", type=float, default=0.002, help="s.e. of mean phi sought")
+    ap.add_argument("--min-pours", type=int, default=20)
+    ap.add_argument("--max-pours", type=int, default=1000)
+    ap.add_argument("--round", type=int, default=20, help="pours added per cell and round")
     ap.add_argument("--gammas", type=float, nargs="+", default=[3.0, 10.0])
-    ap.add_argument("--taps", type=int, default=3, help="taps per pour, the recorded ones included")
-    ap.add_argument("--record", type=int, default=1, help="last taps of a pour that are kept")
+    ap.add_argument("--taps", type=int, default=3, help="taps per pour; the last one is kept")
+    ap.add_argument("--settings", nargs="+", help="names of the settings to extend (all)")
     ap.add_argument("--workers", type=int, default=1, help="engine processes at once")
-    ap.add_argument("--quick", action="store_true", help="3 pours, Gamma = 3, fast settings")
+    ap.add_argument("--quick", action="store_true", help="3 pours, Gamma = 3, two settings")
     ap.add_argument("--summary-only", action="store_true", help="summarise the cached runs")
     args = ap.parse_args(argv)
     settings = SETTINGS
+    if args.settings:
+        settings = [s for s in SETTINGS if setting_name(s) in args.settings]
+        if len(settings) != len(args.settings):
+            known = ", ".join(setting_name(s) for s in SETTINGS)
+            raise SystemExit(f"--settings: unknown name among {args.settings} (known: {known})")
+    cache = CACHE
     if args.quick:
-        args.pours, args.gammas = 3, [3.0]
-        settings = [{**BASE, "youngs_modulus": e} for e in (1e7, 4e8)]
+        args.gammas, args.min_pours, args.max_pours, args.round = [3.0], 3, 3, 3
+        settings = [s for s in SETTINGS if s["dt_fraction"] == 0.05][::2]
+        cache = CACHE.with_name("paired_pours_quick.csv")
     OUT.mkdir(parents=True, exist_ok=True)
-    cache = CACHE.with_name("paired_pours_quick.csv") if args.quick else CACHE
-    done = pd.read_csv(cache) if cache.exists() else pd.DataFrame()
-    have = set()
-    if len(done):
-        have = set(zip(done.setting, done.mu, done.gamma, done.seed, strict=True))
-    # pour by pour, so a stopped study leaves whole paired sets behind
-    jobs = [
-        (s, mu, gamma, FIRST_SEED + k, args.taps, args.record)
-        for k in range(args.pours)
-        for gamma in args.gammas
-        for mu in MUS
-        for s in settings
-        if (setting_name(s), mu, gamma, FIRST_SEED + k) not in have
-    ]
-    if not args.summary_only and jobs:
-        print(f"{len(jobs)} runs to do ({len(have)} cached in {cache})", flush=True)
+    while not args.summary_only:
+        runs = pd.read_csv(cache) if cache.exists() else pd.DataFrame(columns=COLUMNS)
+        jobs = next_round(runs, settings, args.gammas, args)
+        if not jobs:
+            break
+        print(f"round: {len(jobs)} runs ({len(runs)} cached in {cache})", flush=True)
         with ProcessPoolExecutor(max_workers=args.workers) as pool:
             for i, row in enumerate(pool.map(run_one, jobs), 1):
-                pd.DataFrame([row]).to_csv(cache, mode="a", header=not cache.exists(), index=False)
-                if i % 10 == 0 or i == len(jobs):
-                    print(f"{i}/{len(jobs)} runs: last {row['setting']} mu={row['mu']} "
-                          f"G={row['gamma']} seed {row['seed']}", flush=True)
+                frame = pd.DataFrame([row]).reindex(columns=COLUMNS)
+                frame.to_csv(cache, mode="a", header=not cache.exists(), index=False)
+                if i % 20 == 0 or i == len(jobs):
+                    print(
+                        f"  {i}/{len(jobs)}: {row['setting']} mu={row['mu']} "
+                        f"G={row['gamma']} seed {row['seed']}",
+                        flush=True,
+                    )
     runs = pd.read_csv(cache)
-    summary = paired_summary(runs)
+    summary = summarise(runs)
     summary.to_csv(OUT / "paired_pours.csv", index=False)
     md = summary.to_markdown(index=False, floatfmt=".4g")
     (OUT / "paired_pours.md").write_text(md + "\n")
