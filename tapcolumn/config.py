@@ -138,7 +138,8 @@ def validate(config: dict[str, Any], source: str = "config") -> dict[str, Any]:
         best = jsonschema.exceptions.best_match(errors)
         raise ConfigError(f"{source}: {_describe(best)}")
     # user presets extend the documented built-in ones instead of replacing them
-    config["presets"] = {**builtin_presets, **config.get("presets", {})}
+    merged = {**builtin_presets, **config.get("presets", {})}
+    config["presets"] = {name: {**preset_defaults(), **p} for name, p in merged.items()}
     _check_physics(config, source)
     config["scenes"] = [derive_scene(s, config) for s in config["scenes"]]
     names = [s["name"] for s in config["scenes"]]
@@ -165,6 +166,12 @@ def _check_physics(config: dict[str, Any], source: str) -> None:
             f"{source}: protocol.taps_averaged = {proto['taps_averaged']} must be <= "
             f"protocol.taps_per_step = {proto['taps_per_step']}"
         )
+    for name, preset in config["presets"].items():
+        if preset["sleep_ke"] < preset["settle_ke"]:
+            raise ConfigError(
+                f"{source}: presets.{name}.sleep_ke = {preset['sleep_ke']:g} must be >= "
+                f"presets.{name}.settle_ke = {preset['settle_ke']:g}"
+            )
     scene_widths = {round(s["H"], 6) for s in config["scenes"]}
     for i, h in enumerate(config["steady"]["widths"]):
         if round(h, 6) not in scene_widths:
@@ -172,6 +179,12 @@ def _check_physics(config: dict[str, Any], source: str) -> None:
                 f"{source}: steady.widths[{i}] = {h} has no scene (scene widths: "
                 f"{', '.join(map(str, sorted(scene_widths)))})"
             )
+
+
+def preset_defaults() -> dict[str, Any]:
+    """The schema's defaults of the optional preset keys (for presets built in code)."""
+    props = load_schema()["$defs"]["preset"]["properties"]
+    return {k: v["default"] for k, v in props.items() if "default" in v}
 
 
 def zigzag_gap(h: float) -> float:

@@ -42,7 +42,7 @@ LIGGGHTS_MIN_RESTITUTION = 0.05  # LIGGGHTS 3.8 refuses coefficientRestitution <
 OUTPUTS = ("taps.parquet", "final.restart", "settled.dump", "log.liggghts", "in.tap")
 MOVIE_FILE = "movie.dump"  # written only when DeckParameters.movie_every > 0 (figures only)
 
-_TAP_RE = re.compile(r"^TAPCOLUMN_TAP (\S+) (\S+) (\S+) (\S+) (\S+) (\S+)\s*$")
+_TAP_RE = re.compile(r"^TAPCOLUMN_TAP (\S+) (\S+) (\S+) (\S+) (\S+) (\S+) (\S+)\s*$")
 _START_RE = re.compile(r"^TAPCOLUMN_START (\d+)")
 _LOOP_RE = re.compile(r"^Loop time of (\S+) on")
 
@@ -189,13 +189,14 @@ def parse_log(log: Path) -> tuple[int, list[dict[str, float]]]:
                 start_step = int(m.group(1))
                 loop_time = 0.0
             elif m := _TAP_RE.match(line):
-                tap, gamma, step, checks, ke_max, y_max = m.groups()
+                tap, gamma, step, checks, ke_max, y_max, sleeps = m.groups()
                 records.append(
                     {
                         "tap": int(tap),
                         "gamma": float(gamma),
                         "step": int(step),
                         "settle_checks": int(checks),
+                        "sleeps": int(float(sleeps)),
                         "ke_max": float(ke_max),
                         "y_max": float(y_max),
                         "cpu_seconds": loop_time,
@@ -278,6 +279,8 @@ def tap_rows(
                 "gap_code": code,
                 "on_model": geometry.OTHER not in code,
                 "settle_time": rec["settle_checks"] * params.settle_check_steps * params.dt,
+                # times the column was put to rest (sleep_after / sleep_ke of the preset)
+                "sleeps": rec["sleeps"],
                 "steps": int(rec["step"] - prev_step),
                 "pair_overlap": geometry.pair_overlap(x, y),
                 "wall_overlap": geometry.wall_overlap(x, y, params.H),

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from tapcolumn import config as cfg
 from tapcolumn import contact
 from tapcolumn.errors import TapcolumnError
 
@@ -45,6 +46,8 @@ class DeckParameters:
     settle_check_steps: int
     settle_budget: float
     settle_max_checks: int
+    sleep_ke_abs: float
+    sleep_after_checks: int
     tap: str
     sine_frequency: float
     skin: float = SKIN
@@ -179,7 +182,8 @@ def deck_parameters(
     """
     preset_name = preset_name or config["preset"]
     try:
-        preset = config["presets"][preset_name]
+        # presets built in code (benchmarks, tests) get the schema's defaults of optional keys
+        preset = {**cfg.preset_defaults(), **config["presets"][preset_name]}
     except KeyError:
         known = ", ".join(sorted(config["presets"]))
         raise TapcolumnError(f"preset = {preset_name!r} is not defined (known: {known})") from None
@@ -224,6 +228,8 @@ def deck_parameters(
         settle_check_steps=check_steps,
         settle_budget=preset["settle_budget"],
         settle_max_checks=max_checks,
+        sleep_ke_abs=float(f"{preset['sleep_ke'] * mass * material['gravity']:.6g}"),
+        sleep_after_checks=math.ceil(preset["sleep_after"] / (check_steps * dt)),
         tap=scene.get("tap", "kick"),
         sine_frequency=scene.get("sine_frequency", 1.0),
         box_xhi=round(scene["H"] + 0.25, 6),

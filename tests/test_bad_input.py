@@ -131,6 +131,8 @@ def one_line(proc: Result | subprocess.CompletedProcess[str]) -> str:
         ("presets.mine.settle_check_steps", 0, "presets.mine.settle_check_steps = 0", ">= 1"),
         ("presets.mine.settle_budget", 0.0, "presets.mine.settle_budget = 0.0", "> 0"),
         ("presets.mine.dt", 1e-4, "'dt' in presets.mine", "allowed:"),
+        ("presets.mine.sleep_after", -1.0, "presets.mine.sleep_after = -1.0", ">= 0"),
+        ("presets.mine.sleep_ke", 0.0, "presets.mine.sleep_ke = 0.0", "> 0"),
         ("protocol.gamma_step", 0.0, "protocol.gamma_step = 0.0", "> 0"),
         ("protocol.gamma_min", -1.0, "protocol.gamma_min = -1.0", ">= 0"),
         ("protocol.cycles", 0, "protocol.cycles = 0", ">= 1"),
@@ -178,6 +180,10 @@ def test_bad_field_gives_one_line_naming_it(tmp_path, path, value, field, allowe
         (
             {"scenes": [GOOD_SCENE], "protocol": {"gamma_min": 5.0, "gamma_max": 2.0}},
             "protocol.gamma_min = 5.0 must be <= protocol.gamma_max = 2.0",
+        ),
+        (
+            {"scenes": [GOOD_SCENE], "presets": {"mine": {**MINE, "sleep_ke": 1e-9}}},
+            "presets.mine.sleep_ke = 1e-09 must be >= presets.mine.settle_ke = 1e-08",
         ),
         ({"scenes": [GOOD_SCENE, GOOD_SCENE]}, "duplicate scene H1.846_N8_mu0.5"),
         ({"scenes": []}, "scenes needs at least 1 item(s)"),

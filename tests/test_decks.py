@@ -55,6 +55,25 @@ def test_frictional_deck_has_tangential_history_and_rotation():
     assert "cohesion" not in text and "rolling_friction" not in text
 
 
+@pytest.mark.parametrize("mu", [1e-5, 0.5])
+def test_settle_loop_puts_a_slow_column_to_rest_only_past_sleep_after(mu):
+    study = cfg.load(REPO / "config.yaml")
+    sc = cfg.derive_scene({"H": 1.846, "mu": mu}, study)
+    params = scene.deck_parameters(sc, study)
+    preset = study["presets"][study["preset"]]
+    chunk = preset["settle_check_steps"] * params.dt
+    assert params.sleep_after_checks == pytest.approx(preset["sleep_after"] / chunk, abs=1)
+    assert params.sleep_ke_abs == pytest.approx(preset["sleep_ke"] * params.mass * params.gravity)
+    deck = commands(render_deck(params))
+    sleep = f"${{checks}} >= {params.sleep_after_checks} && $(c_ke_max) < {params.sleep_ke_abs}"
+    assert sum(sleep in line for line in deck) == 2  # the pour's and the taps' settle loops
+    spin = [line for line in deck if line.startswith("set") and "omegaz 0.0" in line]
+    assert len(spin) == (2 if params.frictional else 0)  # only frictional disks spin
+    study["presets"]["never"] = {**preset, "sleep_after": preset["settle_budget"]}
+    never = scene.deck_parameters(sc, study, preset_name="never")
+    assert not any("_sleep" in line for line in commands(render_deck(never)))
+
+
 def test_moving_meshes_only_in_no_default_scene():
     # the kick protocol is exact in the container frame: no scene pays for moving walls
     study = cfg.load(REPO / "config.yaml")

@@ -100,8 +100,9 @@ def liggghts_physics(text: str) -> dict:
         values["mu"] = float(fr[1])
     else:
         values["mu"] = 0.0
-    (density,) = [float(_after(c, "density")[0]) for c in cmds if c[0] == "set"]
-    diameter = [float(_after(c, "diameter")[0]) for c in cmds if c[0] == "set"]
+    pour = [c for c in cmds if c[0] == "set" and "diameter" in c]  # not the settle loop's sets
+    (density,) = [float(_after(c, "density")[0]) for c in pour]
+    diameter = [float(_after(c, "diameter")[0]) for c in pour]
     # LIGGGHTS in 2D takes `density` as an area density: m = pi r^2 rho (checked against the
     # engine's own mass[1] when the deck model was set up)
     values["mass"] = math.pi * (diameter[0] / 2) ** 2 * density
@@ -326,18 +327,18 @@ def test_lammps_frictionless_settled_columns_are_exact_states(tmp_path: Path) ->
 _SLIDE_RE = re.compile(r"^TAPCOLUMN_SLIDE (\d+) (\S+) (\S+) (\S+)")
 
 
-def run_slide(params: scene.DeckParameters, v0: float, steps: int, eng: str, work: Path) -> float:
-    """Velocity of a disk set sliding at v0 along the base, `steps` steps later (slide.in.j2)."""
+def slide(
+    params: scene.DeckParameters, v0: float, steps: int, eng: str, work: Path, settle: bool = False
+) -> subprocess.CompletedProcess:
+    """Run slide.in.j2: a disk set sliding at v0 along the base for `steps` steps, then (with
+    `settle`) the tap deck's settle loop."""
     wall = contact.disk_contacts(params.mass, scene.RADIUS, params.youngs, params.poisson)[1]
     y = scene.RADIUS - contact.static_overlap(wall, params.mass * params.gravity)
-    deck = (
-        environment(eng)
-        .get_template("slide.in.j2")
-        .render(p=params.as_dict(), s={"x": params.H / 2, "y": y, "vx": v0, "steps": steps})
-    )
+    state = {"x": params.H / 2, "y": y, "vx": v0, "steps": steps, "settle": settle}
+    deck = environment(eng).get_template("slide.in.j2").render(p=params.as_dict(), s=state)
     work.mkdir(parents=True, exist_ok=True)
     (work / "in.slide").write_text(deck)
-    proc = subprocess.run(
+    return subprocess.run(
         engines.command(eng, "in.slide", "log.slide"),
         cwd=work,
         capture_output=True,
@@ -345,6 +346,11 @@ def run_slide(params: scene.DeckParameters, v0: float, steps: int, eng: str, wor
         stdin=subprocess.DEVNULL,
         check=False,
     )
+
+
+def run_slide(params: scene.DeckParameters, v0: float, steps: int, eng: str, work: Path) -> float:
+    """Velocity of a disk set sliding at v0 along the base, `steps` steps later."""
+    proc = slide(params, v0, steps, eng, work)
     found = [m for line in proc.stdout.splitlines() if (m := _SLIDE_RE.match(line))]
     assert proc.returncode == 0 and found, proc.stdout[-2000:]
     return float(found[0].group(2))
@@ -383,6 +389,48 @@ def test_sliding_disk_shows_liggghts_uncapped_tangential_damping(tmp_path: Path)
     kick = 0.5 * params.dt * gamma_t * v0 / params.mass
     assert kick > 100 * 1e-4  # the kick is far outside the tolerance (about 0.018 here)
     assert lig == pytest.approx(coulomb - kick, abs=1e-4)
+
+
+_SETTLED_RE = re.compile(r"^TAPCOLUMN_SETTLED (\S+) (\S+) (\S+) (\S+)")
+
+
+def rolling_scene(sleep_after: float) -> scene.DeckParameters:
+    """One frictional disk of mass 1, fast preset, a 6-time-unit settle budget."""
+    config = copy.deepcopy(CONFIG)
+    config["material"]["total_mass"] = 1.0
+    config["presets"]["roll"] = {
+        **config["presets"]["fast"],
+        "settle_budget": 6.0,
+        "sleep_after": sleep_after,
+    }
+    sc = cfg.derive_scene({"H": H_WIDE, "mu": 0.5, "N": 1}, config)
+    return scene.deck_parameters(sc, config, preset_name="roll", gamma_max=5.0)
+
+
+@pytest.mark.engine
+@pytest.mark.lammps
+@pytest.mark.parametrize("eng", ["liggghts", "lammps"])
+def test_disk_rolling_on_the_base_is_put_to_rest(eng: str, tmp_path: Path) -> None:
+    """A disk set sliding at v0 = 1e-3 rolls on at 2 v0 / 3 once friction has stopped the slip
+    (KE 2.2e-7 m g sigma, between settle_ke 1e-8 and sleep_ke 1e-6): without rolling resistance
+    it never settles. Past sleep_after = 2 the settle loop puts it to rest once and the run
+    settles, within one check of 2 time units; with sleep_after at the budget it stops with the
+    one-line 'not settled' error, as a frictional tap did before."""
+    v0, steps = 1e-3, 200
+    params = rolling_scene(sleep_after=2.0)
+    assert params.sleep_after_checks < params.settle_max_checks
+    proc = slide(params, v0, steps, eng, tmp_path / "sleep", settle=True)
+    found = [m for line in proc.stdout.splitlines() if (m := _SETTLED_RE.match(line))]
+    assert proc.returncode == 0 and found, proc.stdout[-2000:]
+    checks, sleeps, vx, _ = (float(g) for g in found[0].groups())
+    assert sleeps == 1
+    assert abs(vx) < 1e-12  # at rest (the base still pushes with round-off forces)
+    assert checks == params.sleep_after_checks + 1  # at rest in the check after the sleep
+    awake = rolling_scene(sleep_after=6.0)
+    assert awake.sleep_after_checks >= awake.settle_max_checks  # no sleep clause in the deck
+    proc = slide(awake, v0, steps, eng, tmp_path / "awake", settle=True)
+    errors = [line for line in proc.stdout.splitlines() if "TAPCOLUMN_ERROR" in line]
+    assert errors and "not settled after 6.0 time units" in errors[-1], proc.stdout[-2000:]
 
 
 # --- chains: restart, and both engines on one scene -------------------------------------------

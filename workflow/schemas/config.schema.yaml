@@ -200,6 +200,22 @@ $defs:
         description: Longest settling time allowed after a tap's landing; a tap that has not settled by then stops the chain with an error.
         type: number
         exclusiveMinimum: 0
+      sleep_after:
+        description: >
+          Settling time after which a column that is nearly at rest is put to rest, as the paper's
+          Box2D engine puts slow bodies to sleep: at a settle check past this time, if the largest
+          disk kinetic energy is below sleep_ke, every disk's velocity and spin are set to zero.
+          Without it a frictional disk left rolling on the flat base (no rolling resistance) rolls
+          on forever and the tap never settles. The tables count it per tap (`sleeps`); a value
+          at or above settle_budget disables it.
+        type: number
+        minimum: 0
+        default: 100.0
+      sleep_ke:
+        description: Largest disk kinetic energy (units m sigma g) below which a column past sleep_after is put to rest; >= settle_ke.
+        type: number
+        exclusiveMinimum: 0
+        default: 1.0e-6
   scene:
     type: object
     additionalProperties: false
