@@ -34,3 +34,24 @@ def test_presets_are_ordered_by_accuracy_and_cost():
 def test_readme_preset_table_is_the_study_data():
     table = presets.preset_table(pd.read_csv(SUMMARY), builtin_presets())
     assert table in (REPO / "README.md").read_text(), "regenerate the README's preset table"
+
+
+POURS = REPO / "benchmarks" / "paired_pours.csv"
+
+
+def test_readme_pour_table_is_the_study_data():
+    table = presets.pour_table(pd.read_csv(POURS), builtin_presets())
+    assert table in (REPO / "README.md").read_text(), "regenerate the README's pour-study table"
+
+
+def test_accurate_preset_reaches_the_target_standard_error():
+    """Issue 6: at H = 1.846, both frictions, Gamma = 3 and 10, the accurate preset's mean phi
+    has a standard error <= 0.002 over independent pours (benchmarks/paired_pours.py)."""
+    study = pd.read_csv(POURS)
+    accurate = builtin_presets()["accurate"]
+    rows = study[
+        (study.youngs_modulus == accurate["youngs_modulus"])
+        & (study.dt_fraction == accurate["dt_fraction"])
+    ]
+    assert len(rows) == 4  # two frictions x two Gamma
+    assert (rows.phi_rigid_sem <= 0.002).all(), rows[["mu", "gamma", "pours", "phi_rigid_sem"]]
