@@ -56,7 +56,7 @@ def test_frictional_deck_has_tangential_history_and_rotation():
 
 
 @pytest.mark.parametrize("mu", [1e-5, 0.5])
-def test_settle_loop_puts_a_slow_column_to_rest_only_past_sleep_after(mu):
+def test_settle_loop_puts_a_slow_frictional_column_to_rest_only_past_sleep_after(mu):
     study = cfg.load(REPO / "config.yaml")
     sc = cfg.derive_scene({"H": 1.846, "mu": mu}, study)
     params = scene.deck_parameters(sc, study)
@@ -66,9 +66,11 @@ def test_settle_loop_puts_a_slow_column_to_rest_only_past_sleep_after(mu):
     assert params.sleep_ke_abs == pytest.approx(preset["sleep_ke"] * params.mass * params.gravity)
     deck = commands(render_deck(params))
     sleep = f"${{checks}} >= {params.sleep_after_checks} && $(c_ke_max) < {params.sleep_ke_abs}"
-    assert sum(sleep in line for line in deck) == 2  # the pour's and the taps' settle loops
+    # the pour's and the taps' settle loops, frictional scenes only (rolling needs friction)
+    expected = 2 if params.frictional else 0
+    assert sum(sleep in line for line in deck) == expected
     spin = [line for line in deck if line.startswith("set") and "omegaz 0.0" in line]
-    assert len(spin) == (2 if params.frictional else 0)  # only frictional disks spin
+    assert len(spin) == expected
     study["presets"]["never"] = {**preset, "sleep_after": preset["settle_budget"]}
     never = scene.deck_parameters(sc, study, preset_name="never")
     assert not any("_sleep" in line for line in commands(render_deck(never)))

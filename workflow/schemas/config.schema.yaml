@@ -206,7 +206,9 @@ $defs:
           Box2D engine puts slow bodies to sleep: at a settle check past this time, if the largest
           disk kinetic energy is below sleep_ke, every disk's velocity and spin are set to zero.
           Without it a frictional disk left rolling on the flat base (no rolling resistance) rolls
-          on forever and the tap never settles. The tables count it per tap (`sleeps`); a value
+          on forever and the tap never settles. Frictional scenes only: frictionless disks cannot
+          roll, and a tall frictionless column still creeping down the walls, stopped, falls into
+          a large breathing oscillation instead. The tables count it per tap (`sleeps`); a value
           at or above settle_budget disables it.
         type: number
         minimum: 0
