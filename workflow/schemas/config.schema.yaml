@@ -212,12 +212,15 @@ $defs:
           at or above settle_budget disables it.
         type: number
         minimum: 0
-        default: 100.0
+        default: 50.0
       sleep_ke:
-        description: Largest disk kinetic energy (units m sigma g) below which a column past sleep_after is put to rest; >= settle_ke.
+        description: >
+          Largest disk kinetic energy (units m sigma g) below which a frictional column past
+          sleep_after is put to rest, >= settle_ke. 1e-5 is a speed of 4.5e-3 sqrt(g sigma), near
+          Box2D's linear sleep tolerance (0.01 m/s for sigma = 1 m).
         type: number
         exclusiveMinimum: 0
-        default: 1.0e-6
+        default: 1.0e-5
   scene:
     type: object
     additionalProperties: false
