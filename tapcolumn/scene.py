@@ -48,6 +48,7 @@ class DeckParameters:
     settle_max_checks: int
     sleep_ke_abs: float
     sleep_after_checks: int
+    sleep_calm_checks: int
     tap: str
     sine_frequency: float
     skin: float = SKIN
@@ -230,6 +231,7 @@ def deck_parameters(
         settle_max_checks=max_checks,
         sleep_ke_abs=float(f"{preset['sleep_ke'] * mass * material['gravity']:.6g}"),
         sleep_after_checks=math.ceil(preset["sleep_after"] / (check_steps * dt)),
+        sleep_calm_checks=math.ceil(preset["sleep_time"] / (check_steps * dt)),
         tap=scene.get("tap", "kick"),
         sine_frequency=scene.get("sine_frequency", 1.0),
         box_xhi=round(scene["H"] + 0.25, 6),

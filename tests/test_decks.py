@@ -65,9 +65,12 @@ def test_settle_loop_puts_a_slow_frictional_column_to_rest_only_past_sleep_after
     assert params.sleep_after_checks == pytest.approx(preset["sleep_after"] / chunk, abs=1)
     assert params.sleep_ke_abs == pytest.approx(preset["sleep_ke"] * params.mass * params.gravity)
     deck = commands(render_deck(params))
-    sleep = f"${{checks}} >= {params.sleep_after_checks} && $(c_ke_max) < {params.sleep_ke_abs}"
+    assert params.sleep_calm_checks == pytest.approx(preset["sleep_time"] / chunk, abs=1)
+    calm = f'"$(c_ke_max) < {params.sleep_ke_abs}" then "variable calm equal ${{calm}}+1"'
+    sleep = f"${{checks}} >= {params.sleep_after_checks} && ${{calm}} >= {params.sleep_calm_checks}"
     # the pour's and the taps' settle loops, frictional scenes only (rolling needs friction)
     expected = 2 if params.frictional else 0
+    assert sum(calm in line for line in deck) == expected
     assert sum(sleep in line for line in deck) == expected
     spin = [line for line in deck if line.startswith("set") and "omegaz 0.0" in line]
     assert len(spin) == expected

@@ -204,7 +204,8 @@ $defs:
         description: >
           Settling time after which a column that is nearly at rest is put to rest, as the paper's
           Box2D engine puts slow bodies to sleep: at a settle check past this time, if the largest
-          disk kinetic energy is below sleep_ke, every disk's velocity and spin are set to zero.
+          disk kinetic energy has stayed below sleep_ke for sleep_time, every disk's velocity and
+          spin are set to zero.
           Without it a frictional disk left rolling on the flat base (no rolling resistance) rolls
           on forever and the tap never settles. Frictional scenes only: frictionless disks cannot
           roll, and a tall frictionless column still creeping down the walls, stopped, falls into
@@ -213,6 +214,14 @@ $defs:
         type: number
         minimum: 0
         default: 50.0
+      sleep_time:
+        description: >
+          How long every disk of a frictional column must stay below sleep_ke before it is put to
+          rest (as Box2D's time to sleep, 0.5 s = 1.6 time units for sigma = 1 m): a disk rolling
+          steadily stays below it, a disk swinging through slow turning points does not.
+        type: number
+        exclusiveMinimum: 0
+        default: 1.0
       sleep_ke:
         description: >
           Largest disk kinetic energy (units m sigma g) below which a frictional column past
