@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import pytest
+from deck_text import deck_commands
 
 from analysis import bowles_ashwin
 from tapcolumn import calibration, contact, engine, scene
@@ -191,16 +192,6 @@ def test_same_seed_gives_identical_taps(tmp_path: Path) -> None:
 
 
 # --- frictionless decks carry no friction machinery (render only) -----------------------------
-
-
-def deck_commands(text: str) -> list[list[str]]:
-    """The commands of a deck, comments and blank lines dropped, split into words."""
-    out = []
-    for line in text.splitlines():
-        line = line.split("#", 1)[0].strip()
-        if line:
-            out.append(line.split())
-    return out
 
 
 def friction_machinery(text: str) -> dict[str, Any]:

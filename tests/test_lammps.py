@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from deck_text import deck_commands as commands
 
 from analysis import bowles_ashwin
 from tapcolumn import calibration, contact, engine, engines, scene
@@ -65,16 +66,6 @@ def default_scene(mu: float = 1e-5) -> dict:
 
 
 # --- the rendered decks of both engines encode the same physics (render only) ---------------
-
-
-def commands(text: str) -> list[list[str]]:
-    """The commands of a deck, comments and blank lines dropped, split into words."""
-    out = []
-    for line in text.splitlines():
-        line = line.split("#", 1)[0].strip()
-        if line:
-            out.append(line.split())
-    return out
 
 
 def _after(words: list[str], key: str, count: int = 1) -> list[str]:
