@@ -54,15 +54,17 @@ SETTINGS = [
     {**BASE, "youngs_modulus": 1e8},
     {**BASE, "youngs_modulus": 4e8},
     {**BASE, "youngs_modulus": 4e8, "dt_fraction": 0.1},
+    {**BASE, "youngs_modulus": 1.6e9},  # 4x accurate: anchors the rigid-limit fit
 ]
-REFERENCE = "E4e+08_dt0.05"  # the stiffest setting: paired differences are taken against it
-H = 1.846
+FIT_POINTS = 3  # the rigid-limit fit uses the stiffest three of the base-time-step sweep
+H_DEFAULT = 1.846
 MUS = (0.5, 1e-5)
 FIRST_SEED = 1001
 COLUMNS = [  # of the run cache, in this order (a failed run leaves the measured ones empty)
     "setting",
     "youngs_modulus",
     "dt_fraction",
+    "H",
     "mu",
     "gamma",
     "seed",
@@ -79,8 +81,8 @@ def setting_name(s: dict[str, float]) -> str:
     return f"E{s['youngs_modulus']:.0e}_dt{s['dt_fraction']:g}"
 
 
-def run_one(job: tuple[dict, float, float, int, int]) -> dict:
-    setting, mu, gamma, seed, n_taps = job
+def run_one(job: tuple[dict, float, float, float, int, int]) -> dict:
+    setting, H, mu, gamma, seed, n_taps = job
     study = cfg.load(REPO / "config.yaml")
     study["presets"]["study"] = dict(setting)
     sc = cfg.derive_scene({"H": H, "mu": mu}, study)
@@ -89,6 +91,7 @@ def run_one(job: tuple[dict, float, float, int, int]) -> dict:
         "setting": setting_name(setting),
         "youngs_modulus": setting["youngs_modulus"],
         "dt_fraction": setting["dt_fraction"],
+        "H": H,
         "mu": mu,
         "gamma": gamma,
         "seed": seed,
@@ -115,7 +118,11 @@ def sem(values: pd.Series | np.ndarray) -> float:
 
 
 def rigid_limit(means: np.ndarray, sems: np.ndarray, youngs: np.ndarray) -> float:
-    """Intercept of the weighted linear fit of mean phi in E^(-2/5) (the E -> infinity value)."""
+    """Intercept of the weighted linear fit of mean phi in E^(-2/5) (the E -> infinity value)
+    over the FIT_POINTS stiffest settings: the asymptotic form, which the softest setting at a
+    hard tap is outside of (it selects other packings, not just a shifted one)."""
+    stiffest = np.argsort(youngs)[-FIT_POINTS:]
+    means, sems, youngs = means[stiffest], sems[stiffest], youngs[stiffest]
     x = youngs**-0.4
     if len(x) < 2:
         return float(means[0])
@@ -123,11 +130,13 @@ def rigid_limit(means: np.ndarray, sems: np.ndarray, youngs: np.ndarray) -> floa
 
 
 def cell_summary(cell: pd.DataFrame, rng: np.random.Generator, n_boot: int) -> list[dict]:
-    """Rows of one (mu, Gamma): each setting's mean over its pours, paired and rigid-limit terms."""
+    """Rows of one (H, mu, Gamma): each setting's mean over its pours, the paired comparison with
+    the stiffest setting, and each setting's error against the rigid limit."""
     by = {s: g.set_index("seed") for s, g in cell.groupby("setting")}
     meta = cell.drop_duplicates("setting").set_index("setting")
     sweep = [s for s in by if meta.loc[s, "dt_fraction"] == BASE["dt_fraction"]]
     youngs = meta.loc[sweep, "youngs_modulus"].to_numpy(dtype=float)
+    reference = sweep[int(np.argmax(youngs))]  # paired differences are taken against it
     means = np.array([by[s].phi_rigid.mean() for s in sweep])
     sems = np.array([sem(by[s].phi_rigid) for s in sweep])
     phi_inf = rigid_limit(means, sems, youngs)
@@ -141,13 +150,13 @@ def cell_summary(cell: pd.DataFrame, rng: np.random.Generator, n_boot: int) -> l
         m = np.array([boot_mean[s][b] for s in sweep])
         boot_inf[b] = rigid_limit(m, sems, youngs)
     rows = []
-    ref = by.get(REFERENCE)
+    ref = by[reference]
     for s, g in by.items():
         row = {
             "setting": s,
             "youngs_modulus": meta.loc[s, "youngs_modulus"],
             "dt_fraction": meta.loc[s, "dt_fraction"],
-            "H": H,
+            "H": cell.H.iloc[0],
             "mu": cell.mu.iloc[0],
             "gamma": cell.gamma.iloc[0],
             "pours": len(g),
@@ -160,27 +169,28 @@ def cell_summary(cell: pd.DataFrame, rng: np.random.Generator, n_boot: int) -> l
             "error_rigid_sem": float((boot_mean[s] - boot_inf).std(ddof=1)),
             "cpu_per_tap": float(g.cpu_per_tap.mean()),
         }
-        if ref is not None:
-            common = g.index.intersection(ref.index)
-            diff = g.phi_rigid[common] - ref.phi_rigid[common]
-            row["paired_pours"] = len(common)
-            row["paired_diff"] = float(diff.mean())
-            row["paired_diff_sem"] = sem(diff) if s != REFERENCE else 0.0
-            row["gap_sequence_differs"] = float((g.gap_code[common] != ref.gap_code[common]).mean())
+        common = g.index.intersection(ref.index)
+        diff = g.phi_rigid[common] - ref.phi_rigid[common]
+        row["reference"] = reference
+        row["paired_pours"] = len(common)
+        row["paired_diff"] = float(diff.mean())
+        row["paired_diff_sem"] = sem(diff) if s != reference else 0.0
+        row["gap_sequence_differs"] = float((g.gap_code[common] != ref.gap_code[common]).mean())
         rows.append(row)
     return rows
 
 
 def summarise(runs: pd.DataFrame, n_boot: int = 1000, rng_seed: int = 7) -> pd.DataFrame:
-    """cell_summary of every (mu, Gamma) over the pours that ran; failed ones are counted."""
+    """cell_summary of every (H, mu, Gamma) over the pours that ran; failed ones are counted."""
     rng = np.random.default_rng(rng_seed)
     rows = []
     failed = runs.phi_rigid.isna()
-    for _, cell in runs[~failed].groupby(["mu", "gamma"]):
+    cells = ["H", "mu", "gamma"]
+    for _, cell in runs[~failed].groupby(cells):
         rows += cell_summary(cell, rng, n_boot)
     table = pd.DataFrame(rows)
-    counts = runs[failed].groupby(["setting", "mu", "gamma"]).size().rename("failed_pours")
-    table = table.merge(counts.reset_index(), on=["setting", "mu", "gamma"], how="left")
+    counts = runs[failed].groupby(["setting", *cells]).size().rename("failed_pours")
+    table = table.merge(counts.reset_index(), on=["setting", *cells], how="left")
     table["failed_pours"] = table.failed_pours.fillna(0).astype(int)
     return table
 
@@ -191,21 +201,38 @@ def next_round(
     """Jobs of the next round: `--round` more pours for every cell above the target s.e."""
     jobs = []
     for s in settings:
-        for gamma in gammas:
-            for mu in MUS:
-                done = runs[
-                    (runs.setting == setting_name(s)) & (runs.mu == mu) & (runs.gamma == gamma)
-                ]
-                ok = done.phi_rigid.dropna()
-                if len(done) >= args.max_pours:
-                    continue
-                if len(ok) >= args.min_pours and sem(ok) <= args.target_sem:
-                    continue
-                have = set(done.seed)
-                seeds = [seed for seed in range(FIRST_SEED, FIRST_SEED + args.max_pours)]
-                todo = [seed for seed in seeds if seed not in have][: args.round]
-                jobs += [(s, mu, gamma, seed, args.taps) for seed in todo]
-    return sorted(jobs, key=lambda j: j[3])  # pour by pour: whole paired sets first
+        for H in args.H:
+            for gamma in gammas:
+                for mu in MUS:
+                    done = runs[
+                        (runs.setting == setting_name(s))
+                        & (runs.H == H)
+                        & (runs.mu == mu)
+                        & (runs.gamma == gamma)
+                    ]
+                    ok = done.phi_rigid.dropna()
+                    if len(done) >= args.max_pours:
+                        continue
+                    if len(ok) >= args.min_pours and sem(ok) <= args.target_sem:
+                        continue
+                    have = set(done.seed)
+                    seeds = range(FIRST_SEED, FIRST_SEED + args.max_pours)
+                    todo = [seed for seed in seeds if seed not in have][: args.round]
+                    jobs += [(s, H, mu, gamma, seed, args.taps) for seed in todo]
+    return sorted(jobs, key=lambda j: j[4])  # pour by pour: whole paired sets first
+
+
+def read_runs(cache: Path) -> pd.DataFrame:
+    """The run cache; one written before the H column existed was all at H = 1.846 and is
+    rewritten with it, so that rows appended now line up."""
+    if not cache.exists():
+        return pd.DataFrame(columns=COLUMNS)
+    runs = pd.read_csv(cache)
+    if "H" not in runs:
+        runs["H"] = H_DEFAULT
+        runs = runs.reindex(columns=COLUMNS)
+        runs.to_csv(cache, index=False)
+    return runs
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -217,6 +244,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--gammas", type=float, nargs="+", default=[3.0, 10.0])
     ap.add_argument("--taps", type=int, default=3, help="taps per pour; the last one is kept")
     ap.add_argument("--settings", nargs="+", help="names of the settings to extend (all)")
+    ap.add_argument("--H", type=float, nargs="+", default=[H_DEFAULT], help="channel widths")
     ap.add_argument("--workers", type=int, default=1, help="engine processes at once")
     ap.add_argument("--quick", action="store_true", help="3 pours, Gamma = 3, two settings")
     ap.add_argument("--summary-only", action="store_true", help="summarise the cached runs")
@@ -227,6 +255,9 @@ def main(argv: list[str] | None = None) -> int:
         if len(settings) != len(args.settings):
             known = ", ".join(setting_name(s) for s in SETTINGS)
             raise SystemExit(f"--settings: unknown name among {args.settings} (known: {known})")
+    for H in args.H:
+        if not 1.0 < H < 1.0 + math.sqrt(0.75):
+            raise SystemExit(f"--H: {H} is outside the open interval (1, 1 + sqrt(3/4))")
     cache = CACHE
     if args.quick:
         args.gammas, args.min_pours, args.max_pours, args.round = [3.0], 3, 3, 3
@@ -234,7 +265,7 @@ def main(argv: list[str] | None = None) -> int:
         cache = CACHE.with_name("paired_pours_quick.csv")
     OUT.mkdir(parents=True, exist_ok=True)
     while not args.summary_only:
-        runs = pd.read_csv(cache) if cache.exists() else pd.DataFrame(columns=COLUMNS)
+        runs = read_runs(cache)
         jobs = next_round(runs, settings, args.gammas, args)
         if not jobs:
             break
@@ -249,7 +280,7 @@ def main(argv: list[str] | None = None) -> int:
                         f"G={row['gamma']} seed {row['seed']}",
                         flush=True,
                     )
-    runs = pd.read_csv(cache)
+    runs = read_runs(cache)
     summary = summarise(runs)
     summary.to_csv(OUT / "paired_pours.csv", index=False)
     md = summary.to_markdown(index=False, floatfmt=".4g")
