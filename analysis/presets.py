@@ -49,24 +49,30 @@ def preset_table(summary: pd.DataFrame, presets: dict[str, dict[str, Any]]) -> s
 
 
 def pour_table(study: pd.DataFrame, presets: dict[str, dict[str, Any]]) -> str:
-    """Markdown table of the many-pour study (benchmarks/paired_pours.py) at H = 1.846: per
-    setting and cell, mean phi_rigid with its standard error over independent pours, the error
-    against the rigid limit, and how often the packing differs from the stiffest setting's."""
+    """Markdown table of the many-pour study (benchmarks/paired_pours.py): per setting and cell
+    (H, mu, Gamma), mean phi_rigid with its standard error over independent pours, the paired
+    difference from the stiffest setting on the same pours and how often the packing differs
+    from it, and the error against the rigid limit."""
     names = {(p["youngs_modulus"], p["dt_fraction"]): name for name, p in presets.items()}
     lines = [
-        "| setting | μ | Γ | pours | φ_rigid (s.e.) | φ_rigid − φ_∞ (s.e.) | "
-        "packing ≠ stiffest | CPU s / tap |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| setting | H | μ | Γ | pours | φ_rigid (s.e.) | − stiffest, same pours (s.e.) | "
+        "packing ≠ stiffest | φ_rigid − φ_∞ (s.e.) | CPU s / tap |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
-    ordered = study.sort_values(["mu", "gamma", "youngs_modulus", "dt_fraction"])
+    ordered = study.sort_values(["H", "mu", "gamma", "youngs_modulus", "dt_fraction"])
     for r in ordered.itertuples():
         label = names.get((r.youngs_modulus, r.dt_fraction), "")
-        setting = f"E = {r.youngs_modulus:.0e}, dt = {r.dt_fraction:g} t_c"
+        setting = f"E = {r.youngs_modulus:.2g}, dt = {r.dt_fraction:g} t_c"
         setting += f" (`{label}`)" if label else ""
+        paired = (
+            "reference"
+            if r.setting == r.reference
+            else f"{r.paired_diff:+.4f} ({r.paired_diff_sem:.4f})"
+        )
         lines.append(
-            f"| {setting} | {r.mu:g} | {r.gamma:g} | {r.pours} | "
-            f"{r.phi_rigid_mean:.4f} ({r.phi_rigid_sem:.4f}) | "
-            f"{r.error_rigid:+.4f} ({r.error_rigid_sem:.4f}) | "
-            f"{r.gap_sequence_differs:.0%} | {r.cpu_per_tap:.2f} |"
+            f"| {setting} | {r.H:g} | {r.mu:g} | {r.gamma:g} | {r.pours} | "
+            f"{r.phi_rigid_mean:.4f} ({r.phi_rigid_sem:.4f}) | {paired} | "
+            f"{r.gap_sequence_differs:.0%} | "
+            f"{r.error_rigid:+.4f} ({r.error_rigid_sem:.4f}) | {r.cpu_per_tap:.2f} |"
         )
     return "\n".join(lines)

@@ -1,25 +1,27 @@
-"""Mean phi at H = 1.846 to a standard error of 0.002: independent pours until it is reached.
+"""Mean phi to a standard error of 0.002: independent pours until it is reached (issue 6).
 
 Deterministic, very inelastic taps lock a chain into one packing, and the tap map is chaotic
 (a round-off difference in one flight gives another packing at the landing), so one pour gives
-one sample of phi at a Gamma and its spread over pours is the ensemble's width: 0.02-0.05 at
-H = 1.846, N = 24. A standard error of 0.002 takes (spread / 0.002)^2 = 100-750 pours per
-setting and cell (issue 6).
+one sample of phi at a Gamma and its spread over pours is the ensemble's width: 0.02-0.035 at
+H = 1.846, N = 24. A standard error of 0.002 takes (spread / 0.002)^2 = 100-300 pours per
+setting and cell there; far fewer at H = 1.28, where the packings differ less in volume.
 
 Per pour and setting: a fresh pour (seed p), `--taps` taps at Gamma, the last one's overlap-free
-phi_rigid and gap sequence kept. Pours are added in rounds of `--round` to every (setting, mu,
-Gamma) whose standard error is still above `--target-sem`, up to `--max-pours`. Pour p is the
-same pour at every setting, so the table also has the paired comparison with the stiffest
-setting (difference, and how often the gap sequence differs), and each setting's error against
-the rigid limit: a weighted linear fit of mean phi_rigid in E^(-2/5) (Hertz overlap scaling)
-over the stiffness sweep at the base time step, error bars by a bootstrap over pours.
+phi_rigid and gap sequence kept. Pours are added in rounds of `--round` to every (setting, H,
+mu, Gamma) whose standard error is still above `--target-sem`, up to `--max-pours`. Pour p is
+the same pour at every setting, so the table also has the paired comparison with the stiffest
+setting of the cell (difference, and how often the gap sequence differs), and each setting's
+error against the rigid limit: the weighted linear fit of mean phi_rigid in E^(-2/5) (Hertz
+overlap scaling) over the stiffest three settings at the base time step, error bars by a
+bootstrap over pours that keeps the pairing.
 
-    .venv/bin/python benchmarks/paired_pours.py --workers 2            # ~1 h on two cores
-    .venv/bin/python benchmarks/paired_pours.py --settings E1e+07_dt0.05 E4e+08_dt0.05
-    .venv/bin/python benchmarks/paired_pours.py --quick                # 1-minute smoke
-    .venv/bin/python benchmarks/paired_pours.py --summary-only         # table from the cache
+    .venv/bin/python benchmarks/paired_pours.py --workers 2          # all settings, H = 1.846
+    .venv/bin/python benchmarks/paired_pours.py --settings E1.6e+09_dt0.05  # one setting
+    .venv/bin/python benchmarks/paired_pours.py --H 1.28 --settings E1e+07_dt0.05 ...
+    .venv/bin/python benchmarks/paired_pours.py --quick                     # 1-minute smoke
+    .venv/bin/python benchmarks/paired_pours.py --summary-only              # table from the cache
 
-Runs are cached one row per (setting, mu, Gamma, pour) in results/benchmarks/
+Runs are cached one row per (setting, H, mu, Gamma, pour) in results/benchmarks/
 paired_pours_runs.csv, so a stopped study resumes where it stopped. Writes
 results/benchmarks/paired_pours.{csv,md} and copies the runs and the table to benchmarks/
 (committed: the README reports them). On a cluster node: --workers $SLURM_CPUS_PER_TASK.
@@ -40,6 +42,7 @@ import pandas as pd
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
+from analysis.rigid_limit import paired_bootstrap_means, rigid_limit  # noqa: E402
 from tapcolumn import config as cfg  # noqa: E402
 from tapcolumn import engine, scene  # noqa: E402
 from tapcolumn.errors import EngineError  # noqa: E402
@@ -78,7 +81,7 @@ COLUMNS = [  # of the run cache, in this order (a failed run leaves the measured
 
 
 def setting_name(s: dict[str, float]) -> str:
-    return f"E{s['youngs_modulus']:.0e}_dt{s['dt_fraction']:g}"
+    return f"E{s['youngs_modulus']:.2g}_dt{s['dt_fraction']:g}"
 
 
 def run_one(job: tuple[dict, float, float, float, int, int]) -> dict:
@@ -117,18 +120,6 @@ def sem(values: pd.Series | np.ndarray) -> float:
     return float(v.std(ddof=1) / math.sqrt(len(v))) if len(v) > 1 else math.inf
 
 
-def rigid_limit(means: np.ndarray, sems: np.ndarray, youngs: np.ndarray) -> float:
-    """Intercept of the weighted linear fit of mean phi in E^(-2/5) (the E -> infinity value)
-    over the FIT_POINTS stiffest settings: the asymptotic form, which the softest setting at a
-    hard tap is outside of (it selects other packings, not just a shifted one)."""
-    stiffest = np.argsort(youngs)[-FIT_POINTS:]
-    means, sems, youngs = means[stiffest], sems[stiffest], youngs[stiffest]
-    x = youngs**-0.4
-    if len(x) < 2:
-        return float(means[0])
-    return float(np.polyfit(x, means, 1, w=1.0 / np.maximum(sems, 1e-6))[1])
-
-
 def cell_summary(cell: pd.DataFrame, rng: np.random.Generator, n_boot: int) -> list[dict]:
     """Rows of one (H, mu, Gamma): each setting's mean over its pours, the paired comparison with
     the stiffest setting, and each setting's error against the rigid limit."""
@@ -139,16 +130,14 @@ def cell_summary(cell: pd.DataFrame, rng: np.random.Generator, n_boot: int) -> l
     reference = sweep[int(np.argmax(youngs))]  # paired differences are taken against it
     means = np.array([by[s].phi_rigid.mean() for s in sweep])
     sems = np.array([sem(by[s].phi_rigid) for s in sweep])
-    phi_inf = rigid_limit(means, sems, youngs)
-    # bootstrap over each setting's pours: the rigid limit and every setting's error against it
-    boot_inf = np.empty(n_boot)
-    boot_mean = {s: np.empty(n_boot) for s in by}
-    for b in range(n_boot):
-        for s, g in by.items():
-            v = g.phi_rigid.to_numpy()
-            boot_mean[s][b] = v[rng.integers(0, len(v), len(v))].mean()
-        m = np.array([boot_mean[s][b] for s in sweep])
-        boot_inf[b] = rigid_limit(m, sems, youngs)
+    phi_inf = rigid_limit(means, sems, youngs, FIT_POINTS)
+    boot_mean = paired_bootstrap_means({s: g.phi_rigid for s, g in by.items()}, rng, n_boot)
+    boot_inf = np.array(
+        [
+            rigid_limit(np.array([boot_mean[s][b] for s in sweep]), sems, youngs, FIT_POINTS)
+            for b in range(n_boot)
+        ]
+    )
     rows = []
     ref = by[reference]
     for s, g in by.items():

@@ -1,0 +1,46 @@
+"""Rewrite the README's generated tables from the stored study data (after a study has run).
+
+    .venv/bin/python benchmarks/readme_tables.py
+
+tests/test_presets.py regenerates the same tables and fails if the README's differ.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+
+from analysis import presets  # noqa: E402
+from tapcolumn import config as cfg  # noqa: E402
+
+
+def replace_table(text: str, table: str) -> str:
+    """`text` with the markdown table that has `table`'s header line replaced by `table`."""
+    lines = text.split("\n")
+    header = table.split("\n")[0]
+    start = lines.index(header)  # ValueError if the README lost the table
+    end = start
+    while end < len(lines) and lines[end].startswith("|"):
+        end += 1
+    return "\n".join(lines[:start] + table.split("\n") + lines[end:])
+
+
+def main() -> int:
+    builtin = cfg.load_schema()["properties"]["presets"]["default"]
+    readme = REPO / "README.md"
+    text = readme.read_text()
+    summary = pd.read_csv(REPO / "benchmarks" / "accuracy_cost_summary.csv")
+    text = replace_table(text, presets.preset_table(summary, builtin))
+    pours = pd.read_csv(REPO / "benchmarks" / "paired_pours.csv")
+    text = replace_table(text, presets.pour_table(pours, builtin))
+    readme.write_text(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
