@@ -61,6 +61,7 @@ class Case:
     restitution: float | None = None
     unit_mass: bool = False  # total mass N (disk mass 1) instead of the config's 24
     monitor: int = 0  # overlap monitor interval in steps (0: off)
+    youngs: float | None = None  # Young's modulus instead of the fast preset's
 
 
 def deck(case: Case, seed: int = 1) -> scene.DeckParameters:
@@ -73,6 +74,11 @@ def deck(case: Case, seed: int = 1) -> scene.DeckParameters:
     raw["steady"]["widths"] = []
     if case.unit_mass:
         raw["material"]["total_mass"] = float(case.N)
+    if case.youngs is not None:
+        raw.setdefault("presets", {})["fast"] = {
+            **cfg.load_schema()["properties"]["presets"]["default"]["fast"],
+            "youngs_modulus": case.youngs,
+        }
     study = cfg.validate(raw, source="hard case")
     params = scene.deck_parameters(
         study["scenes"][0], study, seed=seed, preset_name="fast", gamma_max=case.gamma
@@ -156,6 +162,20 @@ def test_gamma_40_with_overlap_monitor(tmp_path, mu):
     assert len(monitor) > table.steps.sum() // 10 - 2 * len(table)  # it covered the taps
     assert monitor[:, 1:].max() < bound
     (tmp_path / "overlaps.txt").unlink()  # ~15 MB; pytest keeps its last temp directories
+
+
+@pytest.mark.parametrize("mu", FRICTIONS)
+def test_stiffer_than_the_engines_si_guard(tmp_path, mu):
+    """Y = 4e9 (10x accurate, the rigid-limit study's direction): LIGGGHTS refuses Y > 1e9
+    unless told the particles are hard, so the deck says so and the taps run; the deepest
+    overlap during the taps (monitored every 10 steps) stays below the single-impact bound of
+    that stiffness (3.8e-3 sigma at Gamma = 10, against 9.5e-3 at accurate's 4e8)."""
+    params, table = tap(Case(H=1.846, mu=mu, gamma=10.0, youngs=4e9, monitor=10), tmp_path)
+    assert params.youngs == 4e9
+    assert "hard_particles  yes" in (tmp_path / "in.tap").read_text()
+    assert_physical(params, table)
+    assert (table.max_overlap < impact_bound(params)).all()
+    (tmp_path / "overlaps.txt").unlink()
 
 
 # --- widths at both ends of the model ---------------------------------------------------------

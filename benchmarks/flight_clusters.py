@@ -1,0 +1,116 @@
+"""What a column does in flight: clusters moving uniformly, and whether they roll on the walls.
+
+Why it matters for speed (issue 6): an event-driven flight can only take long exact steps over
+stretches in which every disk moves uniformly. A frictionless column flies apart into free
+disks. A frictional one breaks into clusters of disks jammed between the walls that keep their
+contacts all through the flight, so no frame is contact-free; this measures whether those
+clusters still move uniformly (all disks of a cluster at one velocity, rolling on the walls
+without slipping, omega r = |v|, neighbours counter-rotating like gears).
+
+H = 1.846, N = 24, `accurate`, one pour (seed 7) and one tap per Gamma; the state is taken at
+the last step of the flight.
+
+    .venv/bin/python benchmarks/flight_clusters.py      # ~1 min
+
+Writes results/benchmarks/flight_clusters.md.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+
+from free_flight_probe import FLIGHT  # noqa: E402
+
+from tapcolumn import config as cfg  # noqa: E402
+from tapcolumn import engines, scene  # noqa: E402
+from tapcolumn.render import render_deck  # noqa: E402
+
+OUT = REPO / "results" / "benchmarks"
+SAME_VELOCITY = 1e-3  # |delta vy| below which touching disks move as one cluster
+AT_REST = 1e-3  # |vy| below which a disk sits on the base
+ROLLING = 0.01  # relative mismatch of omega r and |vy| still counted as rolling without slip
+
+
+def flight_end_state(mu: float, gamma: float, work: Path) -> pd.DataFrame:
+    """Disks (id, x, y, vx, vy, omegaz) at the last step of the first flight from a pour."""
+    study = cfg.load(REPO / "config.yaml")
+    sc = cfg.derive_scene({"H": 1.846, "mu": mu}, study)
+    params = scene.deck_parameters(sc, study, preset_name="accurate", seed=7, gamma_max=20.0)
+    (work / "gammas.txt").write_text(f"{gamma}\n")
+    deck = render_deck(params)
+    assert deck.count(FLIGHT) == 1, "the tap deck's flight run changed"
+    dump = "write_dump      all custom flight_end.dump id x y vx vy omegaz modify sort id\nquit\n"
+    (work / "in.tap").write_text(deck.replace(FLIGHT, FLIGHT + dump))
+    proc = subprocess.run(
+        engines.command("liggghts", "in.tap", "log.liggghts"),
+        cwd=work,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    if not (work / "flight_end.dump").exists():
+        raise SystemExit(f"liggghts stopped before the flight ended: {proc.stdout[-500:]}")
+    names = ["id", "x", "y", "vx", "vy", "omegaz"]
+    return pd.DataFrame(np.loadtxt(work / "flight_end.dump", skiprows=9), columns=names)
+
+
+def clusters(state: pd.DataFrame) -> list[pd.DataFrame]:
+    """Groups of disks, in height order, that touch their neighbour and share its velocity."""
+    disks = state.sort_values("y").reset_index(drop=True)
+    groups, current = [], [0]
+    for i in range(1, len(disks)):
+        a, b = disks.iloc[i - 1], disks.iloc[i]
+        touching = np.hypot(a.x - b.x, a.y - b.y) < 1.0 + 1e-3
+        if touching and abs(a.vy - b.vy) < SAME_VELOCITY:
+            current.append(i)
+        else:
+            groups.append(disks.iloc[current])
+            current = [i]
+    groups.append(disks.iloc[current])
+    return groups
+
+
+def describe(mu: float, gamma: float, state: pd.DataFrame) -> dict:
+    groups = clusters(state)
+    moving = [g for g in groups if (g.vy.abs() >= AT_REST).all()]
+    in_moving = pd.concat(moving) if moving else state.iloc[:0]
+    rolling = (in_moving.omegaz.abs() * 0.5 - in_moving.vy.abs()).abs() <= ROLLING * (
+        in_moving.vy.abs()
+    )
+    return {
+        "mu": mu,
+        "gamma": gamma,
+        "clusters": len(groups),
+        "largest": max(len(g) for g in groups),
+        "disks_at_rest": int((state.vy.abs() < AT_REST).sum()),
+        "moving_in_clusters_of_2_plus": int(sum(len(g) for g in moving if len(g) > 1)),
+        "moving_rolling_without_slip": int(rolling.sum()),
+        "moving_disks": len(in_moving),
+    }
+
+
+def main() -> int:
+    rows = []
+    for mu in (0.5, 1e-5):
+        for gamma in (5.0, 10.0, 20.0):
+            with tempfile.TemporaryDirectory() as tmp:
+                rows.append(describe(mu, gamma, flight_end_state(mu, gamma, Path(tmp))))
+    table = pd.DataFrame(rows)
+    OUT.mkdir(parents=True, exist_ok=True)
+    md = table.to_markdown(index=False)
+    (OUT / "flight_clusters.md").write_text(md + "\n")
+    print(md)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
