@@ -17,7 +17,6 @@ Writes results/benchmarks/flight_clusters.md.
 
 from __future__ import annotations
 
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -28,10 +27,10 @@ import pandas as pd
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
-from free_flight_probe import FLIGHT  # noqa: E402
+from free_flight_probe import FLIGHT, run_liggghts  # noqa: E402
 
 from tapcolumn import config as cfg  # noqa: E402
-from tapcolumn import engines, scene  # noqa: E402
+from tapcolumn import scene  # noqa: E402
 from tapcolumn.render import render_deck  # noqa: E402
 
 OUT = REPO / "results" / "benchmarks"
@@ -50,15 +49,9 @@ def flight_end_state(mu: float, gamma: float, work: Path) -> pd.DataFrame:
     assert deck.count(FLIGHT) == 1, "the tap deck's flight run changed"
     dump = "write_dump      all custom flight_end.dump id x y vx vy omegaz modify sort id\nquit\n"
     (work / "in.tap").write_text(deck.replace(FLIGHT, FLIGHT + dump))
-    proc = subprocess.run(
-        engines.command("liggghts", "in.tap", "log.liggghts"),
-        cwd=work,
-        capture_output=True,
-        text=True,
-        check=False,
-    )
+    stdout, _ = run_liggghts(work)
     if not (work / "flight_end.dump").exists():
-        raise SystemExit(f"liggghts stopped before the flight ended: {proc.stdout[-500:]}")
+        raise SystemExit(f"liggghts stopped before the flight ended: {stdout[-500:]}")
     names = ["id", "x", "y", "vx", "vy", "omegaz"]
     return pd.DataFrame(np.loadtxt(work / "flight_end.dump", skiprows=9), columns=names)
 

@@ -58,6 +58,20 @@ run             ${{left}} post no
 """  # noqa: E501
 
 
+def run_liggghts(work: Path) -> tuple[str, float]:
+    """Run work/in.tap; its screen output and the CPU seconds it took."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    proc = subprocess.run(
+        engines.command("liggghts", "in.tap", "log.liggghts"),
+        cwd=work,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return proc.stdout, (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+
+
 def run_deck(
     params: scene.DeckParameters,
     gammas: list[float],
@@ -81,21 +95,12 @@ def run_deck(
         second = deck.index(marker, first + len(marker))
         deck = deck[:second] + flight_end + deck[second:]
     (work / "in.tap").write_text(deck)
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    proc = subprocess.run(
-        engines.command("liggghts", "in.tap", "log.liggghts"),
-        cwd=work,
-        capture_output=True,
-        text=True,
-        check=False,
-    )
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+    stdout, cpu = run_liggghts(work)
     if stop_after_flight:
         return {"state": np.loadtxt(work / "flight_end.dump", skiprows=9)}
-    assert "TAPCOLUMN_DONE" in proc.stdout, proc.stdout[-2000:]
+    assert "TAPCOLUMN_DONE" in stdout, stdout[-2000:]
     table = engine.parse_run_dir(params, work)
-    probes = sum(1 for line in proc.stdout.splitlines() if line.startswith("TAPCOLUMN_PROBE"))
+    probes = sum(1 for line in stdout.splitlines() if line.startswith("TAPCOLUMN_PROBE"))
     return {
         "cpu": cpu,
         "steps": int(table.steps.sum()),
