@@ -36,6 +36,7 @@ import pandas as pd
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
+from analysis.pareto import pareto_front  # noqa: E402
 from tapcolumn import config as cfg  # noqa: E402
 from tapcolumn import engine, scene  # noqa: E402
 
@@ -149,19 +150,6 @@ def rigid_limit(rows: pd.DataFrame, column: str) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
-def pareto(points: pd.DataFrame) -> pd.Series:
-    """True where no other setting is both cheaper and more accurate."""
-    best = []
-    for _, row in points.iterrows():
-        dominated = (
-            (points.cpu_per_tap <= row.cpu_per_tap)
-            & (points.abs_error <= row.abs_error)
-            & ((points.cpu_per_tap < row.cpu_per_tap) | (points.abs_error < row.abs_error))
-        ).any()
-        best.append(not dominated)
-    return pd.Series(best, index=points.index)
-
-
 def plot(summary: pd.DataFrame, path: Path) -> None:
     import matplotlib
 
@@ -273,7 +261,7 @@ def write(table: pd.DataFrame, quick: bool = False) -> None:
             e_eff_max=("e_eff_max", "max"),
         )
     )
-    summary["pareto"] = pareto(summary)
+    summary["pareto"] = pareto_front(summary.cpu_per_tap, summary.abs_error)
     OUT.mkdir(parents=True, exist_ok=True)
     table.to_parquet(OUT / "accuracy_cost.parquet", index=False)
     table.to_csv(OUT / "accuracy_cost.csv", index=False)

@@ -23,7 +23,8 @@ bootstrap over pours that keeps the pairing.
 
 Runs are cached one row per (setting, H, mu, Gamma, pour) in results/benchmarks/
 paired_pours_runs.csv, so a stopped study resumes where it stopped. Writes
-results/benchmarks/paired_pours.{csv,md} and copies the runs and the table to benchmarks/
+results/benchmarks/paired_pours.{csv,md}, the per-setting worst error and cost with the Pareto
+front (paired_pours_settings.csv, paired_pours.png), and copies the runs and tables to benchmarks/
 (committed: the README reports them). On a cluster node: --workers $SLURM_CPUS_PER_TASK.
 """
 
@@ -42,6 +43,7 @@ import pandas as pd
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
+from analysis.pareto import pareto_front  # noqa: E402
 from analysis.rigid_limit import paired_bootstrap_means, rigid_limit  # noqa: E402
 from tapcolumn import config as cfg  # noqa: E402
 from tapcolumn import engine, scene  # noqa: E402
@@ -184,6 +186,62 @@ def summarise(runs: pd.DataFrame, n_boot: int = 1000, rng_seed: int = 7) -> pd.D
     return table
 
 
+def settings_table(summary: pd.DataFrame) -> pd.DataFrame:
+    """One row per setting: its worst |error against the rigid limit| over the cells of the
+    study (with that cell's error bar), its CPU per tap averaged over the cells every setting
+    ran (so that the costs compare), and whether it is on the Pareto front."""
+    worst = summary.loc[summary.error_rigid.abs().groupby(summary.setting).idxmax()]
+    cells = ["H", "mu", "gamma"]
+    ran = summary.groupby(cells).setting.nunique() == summary.setting.nunique()
+    common = summary.set_index(cells).loc[ran[ran].index].reset_index()
+    cost = common.groupby("setting").cpu_per_tap.mean()
+    table = pd.DataFrame(
+        {
+            "setting": worst.setting.to_numpy(),
+            "youngs_modulus": worst.youngs_modulus.to_numpy(),
+            "dt_fraction": worst.dt_fraction.to_numpy(),
+            "worst_abs_error": worst.error_rigid.abs().to_numpy(),
+            "worst_error_sem": worst.error_rigid_sem.to_numpy(),
+            "worst_cell": [f"H={r.H:g} mu={r.mu:g} G={r.gamma:g}" for r in worst.itertuples()],
+            "cpu_per_tap": cost[worst.setting].to_numpy(),
+        }
+    )
+    table["pareto"] = pareto_front(table.cpu_per_tap, table.worst_abs_error)
+    return table.sort_values("cpu_per_tap").reset_index(drop=True)
+
+
+def plot(table: pd.DataFrame, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    for r in table.itertuples():
+        color = "C3" if r.pareto else "C0"
+        ax.errorbar(
+            r.cpu_per_tap, r.worst_abs_error, yerr=r.worst_error_sem, fmt="o", color=color, ms=5
+        )
+        ax.annotate(
+            r.setting,
+            (r.cpu_per_tap, r.worst_abs_error),
+            fontsize=7,
+            xytext=(4, 3),
+            textcoords="offset points",
+        )
+    front = table[table.pareto]
+    ax.plot(front.cpu_per_tap, front.worst_abs_error, "C3-", lw=1, label="Pareto front")
+    ax.axhline(0.002, color="grey", ls=":", label=r"$|\Delta\phi| = 0.002$")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("engine seconds per tap (mean over cells)")
+    ax.set_ylabel(r"worst $|\phi_\mathrm{rigid} - \phi_\infty|$ over $H$, $\mu$, $\Gamma$")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+
+
 def next_round(
     runs: pd.DataFrame, settings: list[dict], gammas: list[float], args: argparse.Namespace
 ) -> list[tuple]:
@@ -274,9 +332,13 @@ def main(argv: list[str] | None = None) -> int:
     summary.to_csv(OUT / "paired_pours.csv", index=False)
     md = summary.to_markdown(index=False, floatfmt=".4g")
     (OUT / "paired_pours.md").write_text(md + "\n")
+    front = settings_table(summary)
+    front.to_csv(OUT / "paired_pours_settings.csv", index=False)
+    plot(front, OUT / "paired_pours.png")
     if not args.quick:
         runs.to_csv(STORED, index=False)
         summary.to_csv(STORED.with_name("paired_pours.csv"), index=False)
+        front.to_csv(STORED.with_name("paired_pours_settings.csv"), index=False)
     print(md)
     return 0
 
