@@ -217,7 +217,7 @@ def plot(table: pd.DataFrame, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6, 4.2))
-    for r in table.itertuples():
+    for i, r in enumerate(table.itertuples()):
         color = "C3" if r.pareto else "C0"
         ax.errorbar(
             r.cpu_per_tap, r.worst_abs_error, yerr=r.worst_error_sem, fmt="o", color=color, ms=5
@@ -226,7 +226,7 @@ def plot(table: pd.DataFrame, path: Path) -> None:
             r.setting,
             (r.cpu_per_tap, r.worst_abs_error),
             fontsize=7,
-            xytext=(4, 3),
+            xytext=(4, 3 - 12 * (i % 2)),  # alternate above and below
             textcoords="offset points",
         )
     front = table[table.pareto]
