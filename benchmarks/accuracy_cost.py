@@ -36,6 +36,7 @@ import pandas as pd
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
+from analysis.figures.error_vs_cost import error_vs_cost  # noqa: E402
 from analysis.pareto import pareto_front  # noqa: E402
 from tapcolumn import config as cfg  # noqa: E402
 from tapcolumn import engine, scene  # noqa: E402
@@ -151,32 +152,15 @@ def rigid_limit(rows: pd.DataFrame, column: str) -> pd.DataFrame:
 
 
 def plot(summary: pd.DataFrame, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 4.2))
-    for _, row in summary.iterrows():
-        ax.scatter(row.cpu_per_tap, row.abs_error, c="C3" if row.pareto else "C0", s=30)
-        ax.annotate(
-            row.setting,
-            (row.cpu_per_tap, row.abs_error),
-            fontsize=6,
-            xytext=(3, 3),
-            textcoords="offset points",
-        )
-    front = summary[summary.pareto].sort_values("cpu_per_tap")
-    ax.plot(front.cpu_per_tap, front.abs_error, "C3-", lw=1, label="Pareto front")
-    ax.axhline(0.002, color="grey", ls=":", label=r"$|\Delta\phi| = 0.002$")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("engine seconds per tap")
-    ax.set_ylabel(r"mean $|\phi - \phi_\infty|$ over scenes and $\Gamma$")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
+    error_vs_cost(
+        summary.cpu_per_tap,
+        summary.abs_error,
+        summary.pareto,
+        summary.setting,
+        path,
+        xlabel="engine seconds per tap",
+        ylabel=r"mean $|\phi - \phi_\infty|$ over scenes and $\Gamma$",
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

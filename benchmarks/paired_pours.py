@@ -43,6 +43,7 @@ import pandas as pd
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
+from analysis.figures.error_vs_cost import error_vs_cost  # noqa: E402
 from analysis.pareto import pareto_front  # noqa: E402
 from analysis.rigid_limit import paired_bootstrap_means, rigid_limit  # noqa: E402
 from tapcolumn import config as cfg  # noqa: E402
@@ -211,35 +212,16 @@ def settings_table(summary: pd.DataFrame) -> pd.DataFrame:
 
 
 def plot(table: pd.DataFrame, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 4.2))
-    for i, r in enumerate(table.itertuples()):
-        color = "C3" if r.pareto else "C0"
-        ax.errorbar(
-            r.cpu_per_tap, r.worst_abs_error, yerr=r.worst_error_sem, fmt="o", color=color, ms=5
-        )
-        ax.annotate(
-            r.setting,
-            (r.cpu_per_tap, r.worst_abs_error),
-            fontsize=7,
-            xytext=(4, 3 - 12 * (i % 2)),  # alternate above and below
-            textcoords="offset points",
-        )
-    front = table[table.pareto]
-    ax.plot(front.cpu_per_tap, front.worst_abs_error, "C3-", lw=1, label="Pareto front")
-    ax.axhline(0.002, color="grey", ls=":", label=r"$|\Delta\phi| = 0.002$")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("engine seconds per tap (mean over cells)")
-    ax.set_ylabel(r"worst $|\phi_\mathrm{rigid} - \phi_\infty|$ over $H$, $\mu$, $\Gamma$")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
+    error_vs_cost(
+        table.cpu_per_tap,
+        table.worst_abs_error,
+        table.pareto,
+        table.setting,
+        path,
+        xlabel="engine seconds per tap (mean over cells)",
+        ylabel=r"worst $|\phi_\mathrm{rigid} - \phi_\infty|$ over $H$, $\mu$, $\Gamma$",
+        error_bars=table.worst_error_sem.tolist(),
+    )
 
 
 def next_round(
