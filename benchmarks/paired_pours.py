@@ -311,12 +311,15 @@ def main(argv: list[str] | None = None) -> int:
                     )
     runs = read_runs(cache)
     summary = summarise(runs)
-    summary.to_csv(OUT / "paired_pours.csv", index=False)
+    # a smoke run writes beside the study's outputs, not over them (its run cache is *_quick.csv)
+    stem = "paired_pours_quick" if args.quick else "paired_pours"
+    table_name = f"{stem}_summary.csv" if args.quick else f"{stem}.csv"
+    summary.to_csv(OUT / table_name, index=False)
     md = summary.to_markdown(index=False, floatfmt=".4g")
-    (OUT / "paired_pours.md").write_text(md + "\n")
+    (OUT / f"{stem}.md").write_text(md + "\n")
     front = settings_table(summary)
-    front.to_csv(OUT / "paired_pours_settings.csv", index=False)
-    plot(front, OUT / "paired_pours.png")
+    front.to_csv(OUT / f"{stem}_settings.csv", index=False)
+    plot(front, OUT / f"{stem}.png")
     if not args.quick:
         runs.to_csv(STORED, index=False)
         summary.to_csv(STORED.with_name("paired_pours.csv"), index=False)
