@@ -53,7 +53,9 @@ def pour_table(study: pd.DataFrame, presets: dict[str, dict[str, Any]]) -> str:
     (H, mu, Gamma), mean phi_rigid with its standard error over independent pours, the paired
     difference from the stiffest setting on the same pours and how often the packing differs
     from it, and the error against the rigid limit."""
-    names = {(p["youngs_modulus"], p["dt_fraction"]): name for name, p in presets.items()}
+    names = {
+        (p["youngs_modulus"], p["dt_fraction"], p["settle_ke"]): name for name, p in presets.items()
+    }
     lines = [
         "| setting | H | μ | Γ | pours | φ_rigid (s.e.) | − stiffest, same pours (s.e.) | "
         "packing ≠ stiffest | φ_rigid − φ_∞ (s.e.) | CPU s / tap |",
@@ -61,8 +63,10 @@ def pour_table(study: pd.DataFrame, presets: dict[str, dict[str, Any]]) -> str:
     ]
     ordered = study.sort_values(["H", "mu", "gamma", "youngs_modulus", "dt_fraction"])
     for r in ordered.itertuples():
-        label = names.get((r.youngs_modulus, r.dt_fraction), "")
+        label = names.get((r.youngs_modulus, r.dt_fraction, r.settle_ke), "")
         setting = f"E = {r.youngs_modulus:.2g}, dt = {r.dt_fraction:g} t_c"
+        if r.settle_ke != 1e-8:  # the presets' settling threshold
+            setting += f", settle KE {r.settle_ke:.0e}"
         setting += f" (`{label}`)" if label else ""
         paired = (
             "reference"

@@ -61,6 +61,7 @@ SETTINGS = [
     {**BASE, "youngs_modulus": 4e8},
     {**BASE, "youngs_modulus": 4e8, "dt_fraction": 0.1},
     {**BASE, "youngs_modulus": 1.6e9},  # 4x accurate: anchors the rigid-limit fit
+    {**BASE, "youngs_modulus": 4e8, "settle_ke": 1e-6},  # the settling threshold as a cost lever
 ]
 FIT_POINTS = 3  # the rigid-limit fit uses the stiffest three of the base-time-step sweep
 H_DEFAULT = 1.846
@@ -70,6 +71,7 @@ COLUMNS = [  # of the run cache, in this order (a failed run leaves the measured
     "setting",
     "youngs_modulus",
     "dt_fraction",
+    "settle_ke",
     "H",
     "mu",
     "gamma",
@@ -84,7 +86,8 @@ COLUMNS = [  # of the run cache, in this order (a failed run leaves the measured
 
 
 def setting_name(s: dict[str, float]) -> str:
-    return f"E{s['youngs_modulus']:.2g}_dt{s['dt_fraction']:g}"
+    name = f"E{s['youngs_modulus']:.2g}_dt{s['dt_fraction']:g}"
+    return name if s["settle_ke"] == BASE["settle_ke"] else f"{name}_ke{s['settle_ke']:.0e}"
 
 
 def run_one(job: tuple[dict, float, float, float, int, int]) -> dict:
@@ -97,6 +100,7 @@ def run_one(job: tuple[dict, float, float, float, int, int]) -> dict:
         "setting": setting_name(setting),
         "youngs_modulus": setting["youngs_modulus"],
         "dt_fraction": setting["dt_fraction"],
+        "settle_ke": setting["settle_ke"],
         "H": H,
         "mu": mu,
         "gamma": gamma,
@@ -128,7 +132,12 @@ def cell_summary(cell: pd.DataFrame, rng: np.random.Generator, n_boot: int) -> l
     the stiffest setting, and each setting's error against the rigid limit."""
     by = {s: g.set_index("seed") for s, g in cell.groupby("setting")}
     meta = cell.drop_duplicates("setting").set_index("setting")
-    sweep = [s for s in by if meta.loc[s, "dt_fraction"] == BASE["dt_fraction"]]
+    sweep = [  # the stiffness sweep: every other knob at its base value
+        s
+        for s in by
+        if meta.loc[s, "dt_fraction"] == BASE["dt_fraction"]
+        and meta.loc[s, "settle_ke"] == BASE["settle_ke"]
+    ]
     youngs = meta.loc[sweep, "youngs_modulus"].to_numpy(dtype=float)
     reference = sweep[int(np.argmax(youngs))]  # paired differences are taken against it
     means = np.array([by[s].phi_rigid.mean() for s in sweep])
@@ -148,6 +157,7 @@ def cell_summary(cell: pd.DataFrame, rng: np.random.Generator, n_boot: int) -> l
             "setting": s,
             "youngs_modulus": meta.loc[s, "youngs_modulus"],
             "dt_fraction": meta.loc[s, "dt_fraction"],
+            "settle_ke": meta.loc[s, "settle_ke"],
             "H": cell.H.iloc[0],
             "mu": cell.mu.iloc[0],
             "gamma": cell.gamma.iloc[0],
@@ -252,13 +262,17 @@ def next_round(
 
 
 def read_runs(cache: Path) -> pd.DataFrame:
-    """The run cache; one written before the H column existed was all at H = 1.846 and is
-    rewritten with it, so that rows appended now line up."""
+    """The run cache; one written before the H or settle_ke column existed was all at
+    H = 1.846 and the base settling threshold, and is rewritten with them, so that rows
+    appended now line up."""
     if not cache.exists():
         return pd.DataFrame(columns=COLUMNS)
     runs = pd.read_csv(cache)
-    if "H" not in runs:
-        runs["H"] = H_DEFAULT
+    missing = {"H": H_DEFAULT, "settle_ke": BASE["settle_ke"]}
+    if any(column not in runs for column in missing):
+        for column, value in missing.items():
+            if column not in runs:
+                runs[column] = value
         runs = runs.reindex(columns=COLUMNS)
         runs.to_csv(cache, index=False)
     return runs
@@ -290,7 +304,8 @@ def main(argv: list[str] | None = None) -> int:
     cache = CACHE
     if args.quick:
         args.gammas, args.min_pours, args.max_pours, args.round = [3.0], 3, 3, 3
-        settings = [s for s in SETTINGS if s["dt_fraction"] == 0.05][::2]
+        base = [s for s in SETTINGS if s["dt_fraction"] == 0.05 and s["settle_ke"] == 1e-8]
+        settings = base[::2]
         cache = CACHE.with_name("paired_pours_quick.csv")
     OUT.mkdir(parents=True, exist_ok=True)
     while not args.summary_only:

@@ -48,7 +48,9 @@ def pour_rows(preset: str) -> pd.DataFrame:
     """The many-pour study's rows of a built-in preset (benchmarks/paired_pours.py)."""
     study, p = pd.read_csv(POURS), builtin_presets()[preset]
     return study[
-        (study.youngs_modulus == p["youngs_modulus"]) & (study.dt_fraction == p["dt_fraction"])
+        (study.youngs_modulus == p["youngs_modulus"])
+        & (study.dt_fraction == p["dt_fraction"])
+        & (study.settle_ke == p["settle_ke"])
     ]
 
 
