@@ -56,6 +56,7 @@ def pour_table(study: pd.DataFrame, presets: dict[str, dict[str, Any]]) -> str:
     names = {
         (p["youngs_modulus"], p["dt_fraction"], p["settle_ke"]): name for name, p in presets.items()
     }
+    preset_settle_ke = {p["settle_ke"] for p in presets.values()}
     lines = [
         "| setting | H | μ | Γ | pours | φ_rigid (s.e.) | − stiffest, same pours (s.e.) | "
         "packing ≠ stiffest | φ_rigid − φ_∞ (s.e.) | CPU s / tap |",
@@ -65,7 +66,7 @@ def pour_table(study: pd.DataFrame, presets: dict[str, dict[str, Any]]) -> str:
     for r in ordered.itertuples():
         label = names.get((r.youngs_modulus, r.dt_fraction, r.settle_ke), "")
         setting = f"E = {r.youngs_modulus:.2g}, dt = {r.dt_fraction:g} t_c"
-        if r.settle_ke != 1e-8:  # the presets' settling threshold
+        if r.settle_ke not in preset_settle_ke:
             setting += f", settle KE {r.settle_ke:.0e}"
         setting += f" (`{label}`)" if label else ""
         paired = (

@@ -15,10 +15,11 @@ import numpy as np
 import pandas as pd
 
 HERTZ_EXPONENT = -0.4  # overlap at a given impact speed scales as E^(-2/5)
+FIT_POINTS = 3  # stiffest settings the fit goes through by default
 
 
 def rigid_limit(
-    means: np.ndarray, sems: np.ndarray, youngs: np.ndarray, points: int | None = 3
+    means: np.ndarray, sems: np.ndarray, youngs: np.ndarray, points: int | None = FIT_POINTS
 ) -> float:
     """Intercept at E^(-2/5) = 0 of the weighted linear fit over the `points` stiffest settings
     (all of them if None); one setting alone is its own limit."""

@@ -10,7 +10,7 @@ without slipping, omega r = |v|, neighbours counter-rotating like gears).
 H = 1.846, N = 24, `accurate`, one pour (seed 7) and one tap per Gamma; the state is taken at
 the last step of the flight.
 
-    .venv/bin/python benchmarks/flight_clusters.py      # ~1 min
+    .venv/bin/python benchmarks/flight_clusters.py      # ~15 s
 
 Writes results/benchmarks/flight_clusters.md.
 """

@@ -45,7 +45,7 @@ sys.path.insert(0, str(REPO))
 
 from analysis.figures.error_vs_cost import error_vs_cost  # noqa: E402
 from analysis.pareto import pareto_front  # noqa: E402
-from analysis.rigid_limit import paired_bootstrap_means, rigid_limit  # noqa: E402
+from analysis.rigid_limit import FIT_POINTS, paired_bootstrap_means, rigid_limit  # noqa: E402
 from tapcolumn import config as cfg  # noqa: E402
 from tapcolumn import engine, scene  # noqa: E402
 from tapcolumn.errors import EngineError  # noqa: E402
@@ -63,7 +63,6 @@ SETTINGS = [
     {**BASE, "youngs_modulus": 1.6e9},  # 4x accurate: anchors the rigid-limit fit
     {**BASE, "youngs_modulus": 4e8, "settle_ke": 1e-6},  # the settling threshold as a cost lever
 ]
-FIT_POINTS = 3  # the rigid-limit fit uses the stiffest three of the base-time-step sweep
 H_DEFAULT = 1.846
 MUS = (0.5, 1e-5)
 FIRST_SEED = 1001
