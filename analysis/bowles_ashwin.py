@@ -66,20 +66,12 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 from scipy.special import logsumexp, xlogy
 
-H_MAX: float = 1.0 + math.sqrt(0.75)
-"""Widest channel (sigma) in which only nearest neighbours touch."""
+from analysis.geometry import check_width, zigzag_gap
 
 THETA_SMAX: float = 0.5 - math.sqrt(5.0) / 10.0
 """Fraction of stacked gaps where S/(lambda N) is maximal (root of 5 theta^2 - 5 theta + 1)."""
 
 FloatOrArray = float | NDArray[np.float64]
-
-
-def _check_width(H: float) -> float:
-    H = float(H)
-    if not 1.0 < H < H_MAX:
-        raise ValueError(f"channel width H={H} outside the model's range 1 < H < {H_MAX:.6f}")
-    return H
 
 
 def _check_n(N: int) -> int:
@@ -91,12 +83,6 @@ def _check_n(N: int) -> int:
 def _scalar_or_array(x: NDArray[np.float64]) -> FloatOrArray:
     # scalar in, float out: keeps JSON and f-strings free of 0-d arrays
     return float(x) if np.ndim(x) == 0 else x
-
-
-def zigzag_gap(H: float) -> float:
-    """Vertical centre gap (sigma) of touching disks on opposite walls, channel width H (sigma)."""
-    H = _check_width(H)
-    return math.sqrt((2.0 - H) * H)
 
 
 def _stack_cost(H: float) -> float:
@@ -170,7 +156,7 @@ def theta_sigma_max(H: float) -> float:
     Independent of H (the width only scales eq. 3 by H^2 (1 - z)^2); the numerical root equals
     1/2 - sqrt(3)/6 = 0.2113..., below THETA_SMAX, i.e. at a denser packing than phi_Smax.
     """
-    _check_width(H)
+    check_width(H)
     return _theta_sigma_max()
 
 
@@ -219,7 +205,7 @@ def exact_volume(N: int, M: ArrayLike, H: float) -> FloatOrArray:
 def _states(N: int, H: float) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
     # M, V_M and ln Omega for every M with Omega > 0, in increasing M (and V)
     N = _check_n(N)
-    _check_width(H)
+    check_width(H)
     m = np.arange((N - 2) // 2 + 1, dtype=np.int64)
     # exact integers, then log: math.log takes arbitrarily large ints without overflow
     log_omega = np.array([math.log(omega(N, int(k))) for k in m])

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from tapcolumn.errors import DumpError
+from analysis.errors import DumpError
 
 
 @dataclass(frozen=True)

@@ -15,9 +15,21 @@ from numpy.typing import NDArray
 ZIGZAG, STACKED, OTHER = "z", "s", "x"
 GAP_TOLERANCE = 1e-3  # sigma: a gap within this of a model value is that model value
 
+H_MAX: float = 1.0 + math.sqrt(0.75)
+"""Widest channel (sigma) in which only nearest neighbours touch: beyond it disks could pass."""
+
+
+def check_width(h: float) -> float:
+    """H as a float if 1 < H < H_MAX (the single-file channel), else ValueError naming H."""
+    h = float(h)
+    if not 1.0 < h < H_MAX:
+        raise ValueError(f"channel width H={h} outside the model's range 1 < H < {H_MAX:.6f}")
+    return h
+
 
 def zigzag_gap(h: float) -> float:
-    """Vertical gap of touching disks on opposite walls, sqrt((2 - H) H)."""
+    """Vertical centre gap (sigma) of touching disks on opposite walls, sqrt((2 - H) H)."""
+    h = check_width(h)
     return math.sqrt((2.0 - h) * h)
 
 

@@ -1,24 +1,16 @@
 """Calibration runs of the engine: the effective restitution of one binary impact.
 
-`effective_restitution` renders templates/liggghts/impact.in.j2 (the tap deck's own domain,
-material, contact and integration macros, no gravity) for one impact at a given normal speed and
-runs it in a temporary directory:
+`effective_restitution` renders templates/common/impact.in.j2 (the tap deck's own domain,
+contact and integration macros, no gravity) for one impact at a given normal speed and runs it
+in a temporary directory:
 
 * kind "base": one disk moving down at `speed` onto the base; e = v_after / speed;
 * kind "pair": two disks head-on at relative speed `speed` (each at speed / 2, no wall within
   reach); e = relative separation speed / speed.
 
 The run lasts the approach plus several elastic Hertz collision times, and the deck reports the
-positions too, so a contact that has not ended is an error rather than a wrong number.
-
-`discrete_restitution` replays one such impact in Python with the engine's own arithmetic
-(LIGGGHTS' Hertz normal force and damping, LAMMPS' velocity Verlet, whose force sees the
-half-step velocity). It reproduces the engine's e_eff to about 1e-6 and shows where the
-deviation from the input comes from: the damping force lags half a step, so
-e_eff = e_in - kappa dt / t_c(v) + O(dt^2), kappa ~ 0.16 at e = 0.058. The error depends on the
-preset only through dt_fraction and grows with the impact speed (t_c ~ v^(-1/5)).
-`centred_restitution_input` is the input that would centre e_eff over a range of impact speeds;
-it is a proposal and is not used by tapcolumn.scene.
+positions too, so a contact that has not ended is an error rather than a wrong number. The same
+impact replayed without the engine is tapcolumn.restitution, which sets every deck's input.
 """
 
 from __future__ import annotations
@@ -31,17 +23,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from scipy.optimize import brentq
-
-from tapcolumn import contact
-from tapcolumn.engine import find_engine
+from tapcolumn import contact, engines
+from tapcolumn.deck import RADIUS, DeckPhysics, template_values
 from tapcolumn.errors import EngineError
-from tapcolumn.render import environment
-from tapcolumn.scene import RADIUS, DeckParameters
+from tapcolumn.render import render_template
+from tapcolumn.restitution import APPROACH_STEPS, KINDS, impact_contact
 
 IMPACT_TEMPLATE = "impact.in.j2"
-KINDS = ("base", "pair")
-APPROACH_STEPS = 20  # steps of free approach before the contact starts
 CONTACT_TIMES = 6.0  # the run covers this many elastic collision times after first contact
 _IMPACT_RE = re.compile(r"^TAPCOLUMN_IMPACT (\S+) (\S+) (\d+) (.*)$")
 
@@ -60,7 +48,7 @@ class Impact:
     collision_time: float
 
 
-def impact_setup(params: DeckParameters, speed: float, kind: str) -> Impact:
+def impact_setup(params: DeckPhysics, speed: float, kind: str) -> Impact:
     """Initial state and run length of a `kind` impact at normal speed `speed`."""
     if kind not in KINDS:
         raise ValueError(f"impact kind {kind!r} is not one of {', '.join(KINDS)}")
@@ -90,31 +78,22 @@ def impact_setup(params: DeckParameters, speed: float, kind: str) -> Impact:
     )
 
 
-def render_impact(params: DeckParameters, impact: Impact, engine: str = "liggghts") -> str:
+def render_impact(params: DeckPhysics, impact: Impact, engine: str = "liggghts") -> str:
     """The calibration deck's text (blank lines of effects a scene does not call for collapsed)."""
-    text = (
-        environment(engine)
-        .get_template(IMPACT_TEMPLATE)
-        .render(p=params.as_dict(), i=impact.__dict__)
-    )
-    lines: list[str] = []
-    for line in text.splitlines():
-        if line.strip() or (lines and lines[-1].strip()):
-            lines.append(line.rstrip())
-    return "\n".join(lines).strip() + "\n"
+    return render_template(IMPACT_TEMPLATE, engine, p=template_values(params), i=impact.__dict__)
 
 
 def run_impact(
-    params: DeckParameters, speed: float, kind: str, engine: str = "liggghts"
+    params: DeckPhysics, speed: float, kind: str, engine: str = "liggghts"
 ) -> dict[str, Any]:
     """Run one calibration impact; returns the setup, final y and vy of each disk, and e."""
     impact = impact_setup(params, speed, kind)
-    binary = find_engine(engine)
+    cmd = engines.command(engine, "in.impact", engines.spec(engine).log_name)
     with tempfile.TemporaryDirectory(prefix="tapcolumn-impact-") as tmp:
         work = Path(tmp)
         (work / "in.impact").write_text(render_impact(params, impact, engine))
         proc = subprocess.run(
-            ["stdbuf", "-o0", binary, "-in", "in.impact", "-log", "log.liggghts"],
+            cmd,
             cwd=work,
             capture_output=True,
             text=True,
@@ -142,70 +121,7 @@ def run_impact(
 
 
 def effective_restitution(
-    params: DeckParameters, speed: float, kind: str, engine: str = "liggghts"
+    params: DeckPhysics, speed: float, kind: str, engine: str = "liggghts"
 ) -> float:
     """Post- over pre-impact normal relative speed of one impact run by the engine."""
     return float(run_impact(params, speed, kind, engine)["restitution"])
-
-
-def discrete_restitution(
-    e_input: float, speed: float, pair: contact.Contact, dt: float, max_steps: int = 10_000_000
-) -> float:
-    """e_eff of one normal impact at `speed` as the engine integrates it, without the engine.
-
-    LIGGGHTS 3.8 normal_model_hertz: F = k_n d + gamma_n d', k_n = 4/3 Y* sqrt(R* d),
-    gamma_n = 2 sqrt(5/6) |beta| sqrt(2 Y* sqrt(R* d) m*), beta = ln e / sqrt(ln^2 e + pi^2),
-    integrated by velocity Verlet in the relative coordinate d (overlap) with the force evaluated
-    from the half-step velocity, as `fix nve` does; contact starts APPROACH_STEPS steps in.
-    """
-    log_e = math.log(e_input)
-    damping = 2.0 * math.sqrt(5.0 / 6.0) * abs(log_e) / math.hypot(log_e, math.pi)
-    m, r, y = pair.m_eff, pair.r_eff, pair.e_eff
-    d = -APPROACH_STEPS * speed * dt
-    rate, force, touched = speed, 0.0, False
-    for _ in range(max_steps):
-        rate += 0.5 * dt * force / m
-        d += dt * rate
-        if d > 0.0:
-            touched = True
-            root = math.sqrt(r * d)
-            force = -(4.0 / 3.0 * y * root * d + damping * math.sqrt(2.0 * y * root * m) * rate)
-        elif touched:
-            return -rate / speed  # force is zero again: free flight after the contact
-        else:
-            force = 0.0
-        rate += 0.5 * dt * force / m
-    raise RuntimeError(f"impact at speed {speed} did not end within {max_steps} steps")
-
-
-def impact_contact(params: DeckParameters, kind: str) -> contact.Contact:
-    """The contact of a `kind` impact: disk-base (m*, R* = m, R) or disk-disk (m / 2, R / 2)."""
-    wall_and_pair = contact.disk_contacts(params.mass, RADIUS, params.youngs, params.poisson)
-    return wall_and_pair[1] if kind == "base" else wall_and_pair[0]
-
-
-def restitution_spread(
-    e_input: float, params: DeckParameters, speeds: tuple[float, ...] = (0.1, 1.0, 10.0, 40.0)
-) -> list[float]:
-    """Discrete e_eff of base and pair impacts at `speeds` for engine input `e_input`."""
-    return [
-        discrete_restitution(e_input, v, impact_contact(params, kind), params.dt)
-        for v in speeds
-        for kind in KINDS
-    ]
-
-
-def centred_restitution_input(
-    target: float, params: DeckParameters, speeds: tuple[float, ...] = (0.1, 1.0, 10.0, 40.0)
-) -> float:
-    """Engine input whose discrete e_eff over `speeds` (base and pair impacts) is centred on target.
-
-    A proposal for tapcolumn.scene.engine_restitution; one constant input cannot remove the
-    speed dependence, only centre it.
-    """
-
-    def offset(e_input: float) -> float:
-        values = restitution_spread(e_input, params, speeds)
-        return 0.5 * (min(values) + max(values)) - target
-
-    return float(brentq(offset, target, min(1.0, 2.0 * target), xtol=1e-8))

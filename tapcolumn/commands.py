@@ -1,22 +1,117 @@
-"""Engine-side subcommands of `tapcolumn` (render, tap); importing this registers them."""
+"""The subcommands of `tapcolumn`: each one a setup of its arguments and a handler.
+
+`COMMANDS` maps a name to (setup, handler); tapcolumn.cli builds the parser from it, and each
+handler's docstring is its help line. Handlers only parse arguments and call the modules that
+do the work; every failure a user can cause raises TapcolumnError (or an analysis error) with
+one line naming the field or file.
+"""
 
 from __future__ import annotations
 
 import argparse
+import importlib
+import json
 import math
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
+from analysis import bowles_ashwin
 from tapcolumn import config as cfg
-from tapcolumn.cli import command
+from tapcolumn import layout, render, scene, tables
+from tapcolumn.chain import segment
 from tapcolumn.errors import TapcolumnError
+from tapcolumn.segment import MOVIE_FILE, TAPS_FILE, run_segment
+
+Handler = Callable[[argparse.Namespace], int]
+Setup = Callable[[argparse.ArgumentParser], None]
+COMMANDS: dict[str, tuple[Setup, Handler]] = {}
 
 DEFAULT_CONFIG = cfg.REPO / "config.yaml"
 DECKS = cfg.REPO / "decks"
 DEMO_GAMMAS = (20.0, 10.0, 5.0, 1.0, 5.0)  # the committed decks' gammas.txt: a short demo ramp
+
+
+def command(name: str, setup: Setup) -> Callable[[Handler], Handler]:
+    def register(handler: Handler) -> Handler:
+        COMMANDS[name] = (setup, handler)
+        return handler
+
+    return register
+
+
+def _setup_check(p: argparse.ArgumentParser) -> None:
+    p.add_argument("config", type=Path, help="YAML config file to validate")
+
+
+@command("check-config", _setup_check)
+def _check_config(args: argparse.Namespace) -> int:
+    """Validate a config file against the schema and the physics checks; list its scenes."""
+    study = cfg.load(args.config)
+    names = ", ".join(s["name"] for s in study["scenes"])
+    print(
+        f"{args.config}: valid ({len(study['scenes'])} scenes: {names}; preset {study['preset']})"
+    )
+    return 0
+
+
+def _setup_analytic(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--H", type=float, required=True, help="channel width, 1 < H < 1.866")
+    p.add_argument("--N", type=int, required=True, help="number of disks, N >= 2")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
+
+@command("analytic", _setup_analytic)
+def _analytic(args: argparse.Namespace) -> int:
+    """Print the exact Bowles-Ashwin model of one column: volumes, limits, entropy, compactivity."""
+
+    try:
+        info = bowles_ashwin.summary(args.H, args.N)
+    except ValueError as exc:  # out-of-range H or N: the model states which
+        raise TapcolumnError(str(exc)) from None
+    if args.json:
+        print(json.dumps(info, indent=2))
+    else:
+        for key, val in info.items():
+            if isinstance(val, list):
+                val = f"[{len(val)} values]"
+            print(f"{key:>16}: {val}")
+    return 0
+
+
+def _setup_figure(p: argparse.ArgumentParser) -> None:
+    p.add_argument("name", help="figure module in analysis.figures (e.g. fig3_phi_gamma)")
+    p.add_argument("--steps", type=Path, help="steps.parquet")
+    p.add_argument("--taps", type=Path, help="taps.parquet")
+    p.add_argument("--out", type=Path, required=True, help="output stem (writes .png and .pdf)")
+    p.add_argument("--option", action="append", default=[], metavar="KEY=VALUE")
+
+
+@command("figure", _setup_figure)
+def _figure(args: argparse.Namespace) -> int:
+    """Draw one figure of analysis.figures from the stored tables (no engine runs)."""
+
+    try:
+        module = importlib.import_module(f"analysis.figures.{args.name}")
+    except ModuleNotFoundError:
+        raise TapcolumnError(f"figure: no figure module analysis.figures.{args.name}") from None
+    stored: dict[str, Any] = {}
+    for key in ("steps", "taps"):
+        path = getattr(args, key)
+        if path is not None:
+            stored[key] = tables.read_table(path)
+    bad = [o for o in args.option if "=" not in o]
+    if bad:
+        raise TapcolumnError(f"figure {args.name}: --option {bad[0]!r} is not KEY=VALUE")
+    options = dict(o.split("=", 1) for o in args.option)
+    try:
+        written = module.draw(**stored, out=args.out, **options)
+    except (ValueError, KeyError) as exc:
+        raise TapcolumnError(f"figure {args.name}: {exc}") from None
+    for path in written:
+        print(path)
+    return 0
 
 
 def scene_from_flags(args: argparse.Namespace, config: dict[str, Any]) -> dict[str, Any]:
@@ -30,15 +125,6 @@ def scene_from_flags(args: argparse.Namespace, config: dict[str, Any]) -> dict[s
     trial["presets"] = config["presets"]
     trial["steady"] = {**config["steady"], "widths": []}
     return cfg.validate(trial, source="command line")["scenes"][0]
-
-
-def jittered(gammas: list[float], eps: float, seed: int) -> list[float]:
-    """Gamma (1 + eps xi), xi ~ N(0, 1), clipped at 0; eps = 0 returns the nominal values."""
-    if eps <= 0:
-        return list(gammas)
-    rng = np.random.default_rng(seed)
-    xi = rng.standard_normal(len(gammas))
-    return [max(0.0, g * (1.0 + eps * x)) for g, x in zip(gammas, xi, strict=True)]
 
 
 def _setup_tap(p: argparse.ArgumentParser) -> None:
@@ -66,13 +152,12 @@ def _setup_tap(p: argparse.ArgumentParser) -> None:
         metavar="STEPS",
         help="record the largest overlap every STEPS steps (costly; 0 = off)",
     )
-    p.add_argument("--engine", default=None, help="liggghts (default: the config's)")
+    p.add_argument("--engine", default=None, help="liggghts or lammps (default: the config's)")
 
 
 @command("tap", _setup_tap)
 def _tap(args: argparse.Namespace) -> int:
     """Run taps at one Gamma and write DIR/taps.parquet, DIR/final.restart, DIR/settled.dump."""
-    from tapcolumn import engine, scene
 
     if not (args.gamma >= 0 and math.isfinite(args.gamma)):
         raise TapcolumnError(f"--gamma = {args.gamma} is out of range: must be >= 0")
@@ -80,7 +165,7 @@ def _tap(args: argparse.Namespace) -> int:
         raise TapcolumnError(f"--taps = {args.taps} is out of range: must be >= 1")
     config = cfg.load(args.config)
     sc = scene_from_flags(args, config)
-    params = scene.deck_parameters(
+    physics = scene.deck_physics(
         sc,
         config,
         seed=args.seed,
@@ -89,16 +174,16 @@ def _tap(args: argparse.Namespace) -> int:
         gamma_max=max(scene.gamma_ceiling(config), args.gamma),
         dt=args.dt,
     )
-    params.monitor_overlap_every = args.monitor_overlap
-    table = engine.run_segment(
-        params,
+    table = run_segment(
+        physics,
         [args.gamma] * args.taps,
         args.out,
         restart_in=args.restart,
         engine=args.engine or config["engine"],
+        monitor_overlap_every=args.monitor_overlap,
     )
     print(
-        f"{args.out}/taps.parquet: {len(table)} taps, mean phi {table.phi.mean():.4f}, "
+        f"{args.out}/{TAPS_FILE}: {len(table)} taps, mean phi {table.phi.mean():.4f}, "
         f"{table.cpu_seconds.sum():.2f} s engine time"
     )
     return 0
@@ -112,12 +197,11 @@ def _setup_render(p: argparse.ArgumentParser) -> None:
 
 def render_all(config: dict[str, Any], out: Path) -> dict[Path, str]:
     """The committed decks: one directory per scene with in.tap (fresh pour) and gammas.txt."""
-    from tapcolumn import render, scene
 
     files: dict[Path, str] = {}
     for sc in config["scenes"]:
-        params = scene.deck_parameters(sc, config, seed=config["protocol"]["seed"])
-        files[out / sc["name"] / "in.tap"] = render.render_deck(params, config["engine"])
+        physics = scene.deck_physics(sc, config, seed=config["protocol"]["seed"])
+        files[out / sc["name"] / "in.tap"] = render.render_deck(physics, engine=config["engine"])
         files[out / sc["name"] / "gammas.txt"] = "".join(f"{g:g}\n" for g in DEMO_GAMMAS)
     return files
 
@@ -142,104 +226,53 @@ def _render(args: argparse.Namespace) -> int:
     return 0
 
 
-def _setup_chain_args(p: argparse.ArgumentParser) -> None:
+def _setup_snapshot(p: argparse.ArgumentParser) -> None:
+    p.add_argument("config", type=Path, help="the study's config file")
+    p.add_argument("--scene", help="write only this scene's share (what its segments depend on)")
+    p.add_argument("--out", type=Path, required=True, help="config.yaml to write")
+
+
+@command("snapshot", _setup_snapshot)
+def _snapshot(args: argparse.Namespace) -> int:
+    """Write a study's config as its jobs read it: defaults filled, or one scene's share of it."""
+    raw = cfg.read_yaml(args.config)
+    filled = cfg.snapshot(raw, source=str(args.config))
+    text = cfg.dump(cfg.scene_share(filled, args.scene) if args.scene else filled)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(text)
+    return 0
+
+
+def _setup_segment(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", type=Path, required=True, help="config file of the study")
     p.add_argument("--scene", required=True, help="scene name, e.g. H1.846_N24_mu0.5")
     p.add_argument("--kind", required=True, help="chain kind: ramp or steady-G<Gamma>")
     p.add_argument("--instance", type=int, required=True)
     p.add_argument("--segment", type=int, required=True)
-
-
-def _setup_segment(p: argparse.ArgumentParser) -> None:
-    _setup_chain_args(p)
     p.add_argument("--out", type=Path, required=True, help="segment directory")
     p.add_argument("--restart", type=Path, help="final.restart of the previous segment")
 
 
-def segment_context(args: argparse.Namespace) -> tuple[dict[str, Any], Any, Any]:
-    """Config, deck parameters and schedule slice of one chain segment."""
-    from tapcolumn import protocol, scene
-
-    config = cfg.load(args.config)
-    sc = cfg.scene_by_name(config, args.scene)
-    if args.instance < 0 or args.instance >= config["protocol"]["instances"]:
-        raise TapcolumnError(f"--instance = {args.instance} is out of range for the config")
-    try:
-        part = protocol.segment_slice(args.kind, config, args.segment)
-    except ValueError as exc:
-        raise TapcolumnError(str(exc)) from None
-    seed = protocol.chain_seed(config["protocol"]["seed"], sc["name"], args.instance, args.kind)
-    params = scene.deck_parameters(sc, config, seed=seed)
-    gammas = jittered(
-        part.gamma_nominal.tolist(), sc.get("gamma_jitter", 0.0), seed * 1000003 + args.segment
-    )
-    part = part.assign(gamma_applied=gammas)
-    return config, params, part
-
-
 @command("segment", _setup_segment)
 def _segment(args: argparse.Namespace) -> int:
-    """Run one segment of a chain (the Snakemake simulate rule calls this)."""
-    from tapcolumn import engine
+    """Run one segment of a chain; write its rows, chain columns included (the workflow job)."""
 
-    config, params, part = segment_context(args)
+    seg = segment(args.config, args.scene, args.kind, args.instance, args.segment)
     if args.segment > 0 and args.restart is None:
         raise TapcolumnError("--restart is required for every segment after the first")
-    label = f"{args.scene} {args.kind} instance {args.instance} segment {args.segment}"
-    table = engine.run_segment(
-        params,
-        part.gamma_applied.tolist(),
+    table = run_segment(
+        seg.physics,
+        seg.schedule.gamma_applied.tolist(),
         args.out,
         restart_in=args.restart if args.segment > 0 else None,
-        first_tap=int(part.tap.iloc[0]),
-        engine=config["engine"],
-        progress_label=label,
+        first_tap=int(seg.schedule.tap.iloc[0]),
+        engine=seg.config["engine"],
+        progress_label=seg.label,
+        keep_dump=seg.config["outputs"]["settled_dumps"],
+        annotate=seg.chain_columns,
     )
-    print(f"{label}: {len(table)} taps done, mean phi {table.phi.mean():.4f}", file=sys.stderr)
+    print(f"{seg.label}: {len(table)} taps done, mean phi {table.phi.mean():.4f}", file=sys.stderr)
     return 0
-
-
-def _setup_parse(p: argparse.ArgumentParser) -> None:
-    _setup_chain_args(p)
-    p.add_argument("--dir", type=Path, required=True, help="finished segment directory")
-    p.add_argument("--out", type=Path, required=True, help="rows.parquet to write")
-
-
-@command("parse-segment", _setup_parse)
-def _parse_segment(args: argparse.Namespace) -> int:
-    """Per-tap rows of a finished segment from its log and settled dump (MDAnalysis)."""
-    from tapcolumn import engine
-
-    config, params, part = segment_context(args)
-    rows = engine.parse_run_dir(params, args.dir)
-    if rows.tap.tolist() != part.tap.tolist():
-        raise TapcolumnError(
-            f"{args.dir}: taps {rows.tap.min()}-{rows.tap.max()} do not match the schedule"
-        )
-    sc = cfg.scene_by_name(config, args.scene)
-    chain = {
-        "run": config["run"],
-        "protocol": "ramp" if args.kind == "ramp" else "steady",
-        "kind": args.kind,
-        "frictional": sc["frictional"],
-        "instance": args.instance,
-        "segment": args.segment,
-    }
-    rows = rows.assign(**chain).merge(
-        part[["tap", "cycle", "step", "direction", "gamma_nominal"]], on="tap", how="left"
-    )
-    write_table_atomic(rows, args.out)
-    return 0
-
-
-def write_table_atomic(table: Any, path: Path) -> None:
-    """Write a parquet table under a temporary name and rename: never a half-written table."""
-    import os
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    table.to_parquet(tmp, index=False)
-    os.replace(tmp, path)
 
 
 def _setup_tables(p: argparse.ArgumentParser) -> None:
@@ -250,53 +283,15 @@ def _setup_tables(p: argparse.ArgumentParser) -> None:
     p.add_argument("--timings", type=Path, required=True, help="timings.parquet to write")
 
 
-def expected_rows(config: dict[str, Any], results: Path) -> list[Path]:
-    """rows.parquet of every segment of every chain of a config (same list as the workflow)."""
-    from tapcolumn import protocol
-
-    paths = []
-    for sc in config["scenes"]:
-        for kind in protocol.chain_kinds(config, sc):
-            for instance in range(config["protocol"]["instances"]):
-                for seg in range(protocol.n_segments(kind, config)):
-                    paths.append(
-                        results
-                        / "chains"
-                        / sc["name"]
-                        / kind
-                        / f"i{instance}"
-                        / f"seg{seg}"
-                        / "rows.parquet"
-                    )
-    return paths
-
-
 @command("tables", _setup_tables)
 def _tables(args: argparse.Namespace) -> int:
     """Assemble results/<run>/taps.parquet (all taps) and steps.parquet (per Gamma step)."""
-    import pandas as pd
-
-    from analysis import steps as step_stats
-    from tapcolumn.cli import read_table
 
     config = cfg.load(args.config)
-    parts = [read_table(p) for p in expected_rows(config, args.results)]
-    taps = pd.concat(parts, ignore_index=True).sort_values(
-        ["protocol", "scene", "kind", "instance", "tap"], kind="stable"
-    )
-    taps = taps.reset_index(drop=True)
-    taps = taps.rename(columns={"phi": "phi_measured", "V": "V_measured"})
-    source = "rigid" if config["analysis"]["volume"] == "rigid" else "measured"
-    taps.insert(taps.columns.get_loc("phi_measured"), "phi", taps[f"phi_{source}"])
-    taps.insert(taps.columns.get_loc("phi_measured"), "V", taps[f"V_{source}"])
-    # engine time varies run to run; kept apart so taps.parquet is byte-identical on rerun
-    timing_cols = ["scene", "kind", "instance", "tap", "gamma", "steps", "cpu_seconds"]
-    timings = taps[timing_cols]
-    taps = taps.drop(columns=["cpu_seconds"])
-    steps = step_stats.aggregate_steps(taps, config["protocol"]["taps_averaged"])
-    write_table_atomic(taps, args.taps)
-    write_table_atomic(steps, args.steps)
-    write_table_atomic(timings, args.timings)
+    taps, steps, timings = tables.assemble(config, layout.segment_tables(config, args.results))
+    tables.write_table_atomic(taps, args.taps)
+    tables.write_table_atomic(steps, args.steps)
+    tables.write_table_atomic(timings, args.timings)
     print(f"{args.taps}: {len(taps)} taps; {args.steps}: {len(steps)} steps", file=sys.stderr)
     return 0
 
@@ -316,16 +311,15 @@ def _setup_movie(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, required=True, help="directory (writes movie.dump there)")
 
 
-def movie_every(params: Any, gamma: float, frames_per_flight: int = 40) -> int:
+def movie_every(physics: Any, gamma: float, frames_per_flight: int = 40) -> int:
     """Dump interval giving about `frames_per_flight` frames during the flight 2 v0 / g."""
-    flight_steps = 2.0 * gamma / params.gravity / params.dt
+    flight_steps = 2.0 * gamma / physics.gravity / physics.dt
     return max(1, round(flight_steps / frames_per_flight))
 
 
 @command("movie", _setup_movie)
 def _movie(args: argparse.Namespace) -> int:
     """One tap of a scene with every disk dumped every few steps (DIR/movie.dump), for movies."""
-    from tapcolumn import engine, scene
 
     if not (args.gamma >= 0 and math.isfinite(args.gamma)):
         raise TapcolumnError(f"--gamma = {args.gamma} is out of range: must be >= 0")
@@ -334,19 +328,20 @@ def _movie(args: argparse.Namespace) -> int:
     config = cfg.load(args.config)
     sc = cfg.scene_by_name(config, args.scene)
     # the config's time step (its Gamma ceiling), as the chain the restart comes from used
-    params = scene.deck_parameters(sc, config, seed=config["protocol"]["seed"])
-    params.movie_every = args.every or movie_every(params, args.gamma)
-    table = engine.run_segment(
-        params,
+    physics = scene.deck_physics(sc, config, seed=config["protocol"]["seed"])
+    every = args.every or movie_every(physics, args.gamma)
+    table = run_segment(
+        physics,
         [args.gamma],
         args.out,
         restart_in=args.restart,
         engine=config["engine"],
         progress_label=f"{args.scene} movie tap",
+        movie_every=every,
     )
     print(
-        f"{args.out}/{engine.MOVIE_FILE}: one tap at Gamma = {args.gamma:g} of {args.scene}, "
-        f"every {params.movie_every} steps, {int(table.steps.iloc[0])} steps, "
+        f"{args.out}/{MOVIE_FILE}: one tap at Gamma = {args.gamma:g} of {args.scene}, "
+        f"every {every} steps, {int(table.steps.iloc[0])} steps, "
         f"phi {table.phi.iloc[0]:.4f}",
         file=sys.stderr,
     )

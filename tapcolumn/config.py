@@ -16,12 +16,13 @@ from typing import Any
 import jsonschema
 import yaml
 
+from analysis.bowles_ashwin import THETA_SMAX
+from analysis.geometry import zigzag_gap
 from tapcolumn.errors import TapcolumnError
 
 REPO = Path(__file__).resolve().parent.parent
 SCHEMA_PATH = REPO / "workflow" / "schemas" / "config.schema.yaml"
 
-H_MAX = 1.0 + math.sqrt(0.75)  # disks could pass each other beyond this width
 H_REF, N_REF = 1.846, 24  # the paper's widest channel and its column (Fig. 5: 24 disks)
 FRICTIONLESS_MU = 1e-4  # below this no tangential model is emitted (paper's mu = 1e-5)
 
@@ -172,6 +173,12 @@ def _check_physics(config: dict[str, Any], source: str) -> None:
                 f"{source}: presets.{name}.sleep_ke = {preset['sleep_ke']:g} must be >= "
                 f"presets.{name}.settle_ke = {preset['settle_ke']:g}"
             )
+    for i, scene in enumerate(config["scenes"]):
+        if "wall_mu" in scene and scene["mu"] < FRICTIONLESS_MU:
+            raise ConfigError(
+                f"{source}: scenes[{i}].wall_mu = {scene['wall_mu']} needs a frictional scene "
+                f"(mu >= {FRICTIONLESS_MU:g}; mu = {scene['mu']})"
+            )
     scene_widths = {round(s["H"], 6) for s in config["scenes"]}
     for i, h in enumerate(config["steady"]["widths"]):
         if round(h, 6) not in scene_widths:
@@ -187,18 +194,14 @@ def preset_defaults() -> dict[str, Any]:
     return {k: v["default"] for k, v in props.items() if "default" in v}
 
 
-def zigzag_gap(h: float) -> float:
-    """Vertical distance between touching disks on opposite walls, sqrt((2 - H) H)."""
-    return math.sqrt((2.0 - h) * h)
-
-
 def equal_height_n(h: float) -> int:
     """N that gives the column of the reference (H = 1.846, N = 24) the same height.
 
     Height 1 + (N - 1) <gap>, with the mean gap at the maximum-entropy fraction of stacked
-    gaps theta* = 1/2 - sqrt(5)/10; gives 17, 18, 22, 24 for H = 1.28, 1.48, 1.78, 1.846.
+    gaps theta* (analysis.bowles_ashwin.THETA_SMAX); gives 17, 18, 22, 24 for H = 1.28, 1.48,
+    1.78, 1.846.
     """
-    theta = 0.5 - math.sqrt(5.0) / 10.0
+    theta = THETA_SMAX
 
     def mean_gap(w: float) -> float:
         return zigzag_gap(w) * (1.0 - theta) + theta
@@ -206,9 +209,10 @@ def equal_height_n(h: float) -> int:
     return max(2, round(1.0 + (N_REF - 1) * mean_gap(H_REF) / mean_gap(h)))
 
 
-def scene_name(h: float, n: int, mu: float) -> str:
+def scene_name(h: float, n: int, mu: float, wall_mu: float | None = None) -> str:
     """Stable path-safe name, formatted once so wildcards match exactly."""
-    return f"H{h:.4g}_N{n}_mu{mu:.3g}"
+    walls = "" if wall_mu is None or wall_mu == mu else f"_wallmu{wall_mu:.3g}"
+    return f"H{h:.4g}_N{n}_mu{mu:.3g}{walls}"
 
 
 def derive_scene(scene: dict[str, Any], config: dict[str, Any]) -> dict[str, Any]:
@@ -219,7 +223,7 @@ def derive_scene(scene: dict[str, Any], config: dict[str, Any]) -> dict[str, Any
     disk_area = math.pi * 0.25  # sigma = 1
     out["density"] = config["material"]["total_mass"] / (out["N"] * disk_area)
     out["frictional"] = out["mu"] >= FRICTIONLESS_MU
-    out["name"] = scene_name(out["H"], out["N"], out["mu"])
+    out["name"] = scene_name(out["H"], out["N"], out["mu"], out.get("wall_mu"))
     return out
 
 
@@ -244,3 +248,45 @@ def scene_by_name(config: dict[str, Any], name: str) -> dict[str, Any]:
         if scene["name"] == name:
             return scene
     raise ConfigError(f"no scene named {name!r}")
+
+
+def snapshot(raw: dict[str, Any], source: str = "config") -> dict[str, Any]:
+    """The study as its jobs read it: `raw` validated, every default filled, scenes not derived.
+
+    Loading it again (`validate`) gives the same study, so it is what a run keeps as its config.
+    """
+    filled = copy.deepcopy(raw)
+    validate(copy.deepcopy(raw), source)  # the same checks and one-line errors as any config
+    _Validator(load_schema()).validate(filled)  # fills the schema's defaults in place
+    filled.setdefault("presets", {})
+    return filled
+
+
+def scene_share(filled: dict[str, Any], name: str) -> dict[str, Any]:
+    """The part of a study snapshot that one scene's segments depend on, as a loadable config.
+
+    Only that scene, the steady widths that are its own, the preset it runs with; the analysis
+    section (tables only) is left to its defaults. Editing another scene leaves it unchanged,
+    so Snakemake re-runs only the segments of the scene that changed.
+    """
+    study = validate(copy.deepcopy(filled))
+    index = next((i for i, s in enumerate(study["scenes"]) if s["name"] == name), None)
+    if index is None:
+        raise ConfigError(f"no scene named {name!r}")
+    scene = filled["scenes"][index]
+    width = round(study["scenes"][index]["H"], 6)
+    preset = filled["preset"]
+    share = {
+        key: copy.deepcopy(filled[key])
+        for key in ("run", "engine", "preset", "material", "protocol", "steady", "outputs")
+        if key in filled
+    }
+    share["scenes"] = [copy.deepcopy(scene)]
+    share["presets"] = {preset: study["presets"][preset]}
+    share["steady"]["widths"] = [w for w in filled["steady"]["widths"] if round(w, 6) == width]
+    return share
+
+
+def dump(config: dict[str, Any]) -> str:
+    """YAML text of a config, keys sorted, so equal configs give equal files."""
+    return yaml.safe_dump(config, sort_keys=True)

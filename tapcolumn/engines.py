@@ -1,9 +1,12 @@
-"""The engines tapcolumn can run, and how to start each one.
+"""The engines tapcolumn can run: one record per engine with every fact that is its own.
 
-Everything engine-specific about *starting* a run lives here: which executable to look for,
-where else it may be, its command line and the environment it needs. The decks themselves are
-rendered from templates/<engine>/ by tapcolumn.render; the log and dump they write are the same
-for every engine, so tapcolumn.engine parses them without knowing which engine ran.
+Everything engine-specific lives in `ENGINES`: which executable to look for and where else it
+may be, its command line and the environment it needs, the folder of its effect macros (the
+deck skeletons in templates/common are shared), the name of the log it writes, how its restart
+files start and the lowest restitution it accepts. Every launcher (segments, calibration,
+studies) starts an engine through `command`, so none builds its own command line. The records
+the decks print are the same for every engine, so tapcolumn.engine_log parses them without
+knowing which engine ran.
 
 * liggghts: LIGGGHTS 3.8.0, Debian package `liggghts` (`make engine`).
 * lammps: LAMMPS from the PyPI wheel `lammps[mpi]` pinned in requirements.txt (`make venv`).
@@ -32,19 +35,46 @@ class Engine:
     executable: str  # looked up on PATH, then in this interpreter's scripts directory
     flags: tuple[str, ...]  # added to every command line
     install: str  # how to get it, for the error message
+    title: str  # as the decks' header names it
+    templates: str  # folder of its effect macros under templates/
+    log_name: str = "log.engine"  # the engine's own log (commands echoed, loop times, records)
+    # bytes found in the first 256 bytes of its restart files (None: not checked)
+    restart_signature: bytes | None = None
+    # restitution coefficients the engine accepts are > this (LIGGGHTS 3.8 refuses e <= 0.05)
+    min_restitution: float = 0.0
 
 
 ENGINES = {
-    "liggghts": Engine("liggghts", "liggghts", (), "`make engine`, i.e. apt-get install liggghts"),
+    "liggghts": Engine(
+        "liggghts",
+        "liggghts",
+        (),
+        "`make engine`, i.e. apt-get install liggghts",
+        title="LIGGGHTS",
+        templates="liggghts",
+        log_name="log.liggghts",
+        restart_signature=b"Version LIGGGHTS",
+        min_restitution=0.05,
+    ),
     "lammps": Engine(
-        "lammps", "lmp", ("-nocite",), "`make venv`, i.e. pip install -r requirements.txt"
+        "lammps",
+        "lmp",
+        ("-nocite",),
+        "`make venv`, i.e. pip install -r requirements.txt",
+        title="LAMMPS",
+        templates="lammps",
+        log_name="log.lammps",
     ),
 }
 
 
 def spec(engine: str) -> Engine:
-    """The table entry of `engine`; an unknown name is taken as the name of an executable."""
-    return ENGINES.get(engine, Engine(engine, engine, (), "put it on PATH"))
+    """The record of `engine`; EngineError naming the known engines for any other name."""
+    try:
+        return ENGINES[engine]
+    except KeyError:
+        known = ", ".join(sorted(ENGINES))
+        raise EngineError(f"engine = {engine!r} is not one of {known}") from None
 
 
 def find(engine: str = "liggghts") -> str:

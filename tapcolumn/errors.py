@@ -1,4 +1,4 @@
-"""The one exception type users see: its message is a single line naming the field or file."""
+"""The exception types users see: each message is a single line naming the field or file."""
 
 
 class TapcolumnError(Exception):
@@ -10,4 +10,4 @@ class EngineError(TapcolumnError):
 
 
 class DumpError(TapcolumnError):
-    """A dump or log file is missing, truncated or malformed."""
+    """A dump, log or restart file is missing, truncated or malformed."""

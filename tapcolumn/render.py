@@ -1,4 +1,10 @@
-"""Render engine decks from the Jinja2 templates (StrictUndefined: a missing number is an error)."""
+"""Render engine decks from the Jinja2 templates (StrictUndefined: a missing number is an error).
+
+Each deck kind has one skeleton in templates/common/ (tap, impact, slide); the effects it calls
+(`fx.contact`, `fx.walls_primitive`, `fx.settle_loop`, ...) come from the engine's own
+templates/<engine>/effects.j2, found first by the loader. So the decks of the two engines differ
+only where their commands do.
+"""
 
 from __future__ import annotations
 
@@ -7,16 +13,25 @@ from typing import Any
 
 import jinja2
 
+from tapcolumn import engines
 from tapcolumn.config import REPO
-from tapcolumn.scene import DeckParameters
+from tapcolumn.deck import DeckFiles, DeckPhysics, template_values
 
 TEMPLATES = REPO / "templates"
-DECK_TEMPLATE = {"liggghts": "tap.in.j2", "lammps": "tap.in.j2"}
+COMMON = "common"
+TAP_DECK = "tap.in.j2"
 
 
 def environment(engine: str) -> jinja2.Environment:
+    """Templates of `engine`: its effect macros first, then the shared deck skeletons."""
+    folder = engines.spec(engine).templates
     return jinja2.Environment(
-        loader=jinja2.FileSystemLoader(TEMPLATES / engine),
+        loader=jinja2.ChoiceLoader(
+            [
+                jinja2.FileSystemLoader(TEMPLATES / folder),
+                jinja2.FileSystemLoader(TEMPLATES / COMMON),
+            ]
+        ),
         undefined=jinja2.StrictUndefined,
         trim_blocks=True,
         lstrip_blocks=True,
@@ -24,10 +39,9 @@ def environment(engine: str) -> jinja2.Environment:
     )
 
 
-def render_deck(params: DeckParameters | dict[str, Any], engine: str = "liggghts") -> str:
-    values = params.as_dict() if isinstance(params, DeckParameters) else params
-    text = environment(engine).get_template(DECK_TEMPLATE[engine]).render(p=values)
-    # collapse the blank lines left by effects a scene does not call for
+def render_template(template: str, engine: str, **context: Any) -> str:
+    """`template` rendered for `engine`; blank lines of effects not called for are collapsed."""
+    text = environment(engine).get_template(template).render(engine=engines.spec(engine), **context)
     lines: list[str] = []
     for line in text.splitlines():
         if line.strip() or (lines and lines[-1].strip()):
@@ -35,7 +49,16 @@ def render_deck(params: DeckParameters | dict[str, Any], engine: str = "liggghts
     return "\n".join(lines).strip() + "\n"
 
 
-def write_deck(params: DeckParameters, path: Path, engine: str = "liggghts") -> Path:
+def render_deck(
+    physics: DeckPhysics, files: DeckFiles | None = None, engine: str = "liggghts"
+) -> str:
+    """The tap deck of `physics` for one engine run with `files` (default: a fresh pour)."""
+    return render_template(TAP_DECK, engine, p=template_values(physics, files))
+
+
+def write_deck(
+    physics: DeckPhysics, path: Path, files: DeckFiles | None = None, engine: str = "liggghts"
+) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(render_deck(params, engine))
+    path.write_text(render_deck(physics, files, engine))
     return path

@@ -1,90 +1,38 @@
 """The engine-agnostic scene model: every number a deck needs, derived once from the config.
 
-Both engines' templates render from the same `DeckParameters`, so a LIGGGHTS and a LAMMPS deck
-of one scene encode the same physics by construction.
+`deck_physics` turns a validated scene and preset into a frozen `tapcolumn.deck.DeckPhysics`:
+the time step from the Hertz collision time at the hardest impact, the engine's restitution
+input (tapcolumn.restitution), the settling and sleeping thresholds in engine units, the pour.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from tapcolumn import config as cfg
 from tapcolumn import contact
+from tapcolumn.deck import POUR_SPACING, RADIUS, DeckPhysics
 from tapcolumn.errors import TapcolumnError
-
-RADIUS = 0.5  # sigma = 1
-POUR_SPACING = 1.1  # initial vertical spacing of the loose stack (sigma)
-SKIN = 0.1  # neighbour skin (sigma): disks never move more than this between rebuilds here
+from tapcolumn.restitution import CALIBRATION_SPEEDS, centred_restitution_input
 
 
-@dataclass
-class DeckParameters:
-    name: str
-    preset: str
-    H: float
-    N: int
-    mu: float
-    frictional: bool
-    restitution: float
-    restitution_input: float
-    youngs: float
-    poisson: float
-    density: float
-    mass: float
-    gravity: float
-    dt: float
-    dt_fraction: float
-    collision_time: float
-    impact_speed: float
-    settle_ke: float
-    settle_ke_abs: float
-    settle_check_steps: int
-    settle_budget: float
-    settle_max_checks: int
-    sleep_ke_abs: float
-    sleep_after_checks: int
-    sleep_calm_checks: int
-    tap: str
-    sine_frequency: float
-    skin: float = SKIN
-    box_xlo: float = -0.25
-    box_xhi: float = 0.0
-    box_yhi: float = 0.0
-    pour_positions: list[tuple[float, float]] = field(default_factory=list)
-    # segment-specific (filled by with_segment)
-    restart_in: str = ""
-    restart_out: str = "final.restart"
-    gamma_file: str = "gammas.txt"
-    dump_file: str = "settled.dump"
-    overlap_file: str = "overlaps.txt"
-    monitor_overlap_every: int = 0
-    first_tap: int = 0
-    # optional movie (figures only): every disk every movie_every steps of the taps to movie.dump
-    movie_every: int = 0
-
-    def as_dict(self) -> dict[str, Any]:
-        return asdict(self)
-
-
-def engine_restitution(params: DeckParameters) -> float:
+def engine_restitution(params: DeckPhysics) -> float:
     """Restitution coefficient handed to the engine for the target effective restitution.
 
     The Hertz law with this damping gives exactly e in continuous time, but velocity-Verlet
     evaluates the damping with half-step velocities, which lowers e_eff by about
     0.16 dt / t_c(v) - more at faster impacts (measured: 0.0515-0.0556 for input 0.058 at the
     fast preset). The input is the one whose discrete e_eff over impact speeds 0.1-40, for base
-    and pair impacts, is centred on the target (tapcolumn/calibration.py replays the engine's
+    and pair impacts, is centred on the target (tapcolumn/restitution.py replays the engine's
     arithmetic; tests/test_engine_physics.py checks the engine against it).
     """
-    from tapcolumn.calibration import centred_restitution_input
-
     # the impacts the deck's time step was chosen for: 0.1 up to its largest impact speed
-    speeds = tuple(v for v in (0.1, 1.0, 10.0, 40.0) if v < params.impact_speed)
+    speeds = tuple(v for v in CALIBRATION_SPEEDS if v < params.impact_speed)
     speeds += (params.impact_speed,)
     try:
         return round(centred_restitution_input(params.restitution, params, speeds), 6)
@@ -102,7 +50,7 @@ def gamma_ceiling(config: dict[str, Any]) -> float:
     return max([proto["gamma_max"], *steady])
 
 
-def pour_positions(h: float, n: int, seed: int) -> list[tuple[float, float]]:
+def pour_positions(h: float, n: int, seed: int) -> tuple[tuple[float, float], ...]:
     """Loose initial stack: disk i at height 0.5 + 1.1 i with x uniform in the channel.
 
     The seeded x offsets make independent instances start from different pours.
@@ -110,7 +58,7 @@ def pour_positions(h: float, n: int, seed: int) -> list[tuple[float, float]]:
     rng = np.random.default_rng(seed)
     xs = rng.uniform(RADIUS, h - RADIUS, size=n)
     ys = RADIUS + 0.05 + POUR_SPACING * np.arange(n)
-    return [(float(x), float(y)) for x, y in zip(xs, ys, strict=True)]
+    return tuple((float(x), float(y)) for x, y in zip(xs, ys, strict=True))
 
 
 def _round_down(x: float, digits: int = 6) -> float:
@@ -146,7 +94,7 @@ def check_time_step(
         )
 
 
-def check_segment_time_step(params: DeckParameters, gammas: Sequence[float]) -> None:
+def check_segment_time_step(params: DeckPhysics, gammas: Sequence[float]) -> None:
     """Refuse taps harder than the ones the deck's time step was chosen for (e.g. jittered Gamma).
 
     params.dt was checked at params.impact_speed; a Gamma whose impact speed is larger has a
@@ -168,14 +116,14 @@ def check_segment_time_step(params: DeckParameters, gammas: Sequence[float]) -> 
     )
 
 
-def deck_parameters(
+def deck_physics(
     scene: dict[str, Any],
     config: dict[str, Any],
     seed: int = 1,
     preset_name: str | None = None,
     gamma_max: float | None = None,
     dt: float | None = None,
-) -> DeckParameters:
+) -> DeckPhysics:
     """All deck numbers of one scene under one accuracy preset.
 
     The time step is the preset's dt_fraction x the Hertz collision time at the largest impact
@@ -206,7 +154,7 @@ def deck_parameters(
     check_steps = preset["settle_check_steps"]
     max_checks = max(1, math.ceil(preset["settle_budget"] / (check_steps * dt)))
     n = scene["N"]
-    params = DeckParameters(
+    params = DeckPhysics(
         name=scene["name"],
         preset=preset_name,
         H=scene["H"],
@@ -234,9 +182,9 @@ def deck_parameters(
         sleep_calm_checks=math.ceil(preset["sleep_time"] / (check_steps * dt)),
         tap=scene.get("tap", "kick"),
         sine_frequency=scene.get("sine_frequency", 1.0),
+        wall_mu=scene.get("wall_mu", scene["mu"]),
         box_xhi=round(scene["H"] + 0.25, 6),
         box_yhi=round(RADIUS + 0.05 + POUR_SPACING * n + 1.0, 6),
         pour_positions=pour_positions(scene["H"], n, seed),
     )
-    params.restitution_input = engine_restitution(params)
-    return params
+    return replace(params, restitution_input=engine_restitution(params))

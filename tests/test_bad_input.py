@@ -10,7 +10,6 @@ No test here runs the engine; a trap `liggghts` on PATH checks that none is star
 
 from __future__ import annotations
 
-import argparse
 import copy
 import math
 import os
@@ -23,9 +22,9 @@ import pytest
 import yaml
 
 from tapcolumn import config as cfg
-from tapcolumn import contact, engine, scene
+from tapcolumn import contact, scene, segment
+from tapcolumn.chain import segment as segment_of_chain
 from tapcolumn.cli import main
-from tapcolumn.commands import segment_context
 from tapcolumn.errors import TapcolumnError
 
 REPO = Path(__file__).resolve().parent.parent
@@ -326,10 +325,10 @@ def test_dt_at_the_printed_bound_is_accepted_and_just_above_refused():
     sc, study = scene_and_config()
     bound = bound_for(sc, study, 20.0)
     with pytest.raises(TapcolumnError) as info:
-        scene.deck_parameters(sc, study, gamma_max=20.0, dt=bound * (1 + 1e-4))
+        scene.deck_physics(sc, study, gamma_max=20.0, dt=bound * (1 + 1e-4))
     printed = float(str(info.value).split("stability bound ")[1].split()[0])
     assert printed <= bound < printed * (1 + 1e-5)
-    params = scene.deck_parameters(sc, study, gamma_max=20.0, dt=printed)  # copied: accepted
+    params = scene.deck_physics(sc, study, gamma_max=20.0, dt=printed)  # copied: accepted
     assert params.dt == printed and params.dt <= 0.2 * params.collision_time
     assert params.dt_fraction == pytest.approx(0.2, rel=1e-5)
 
@@ -341,9 +340,9 @@ def test_user_dt_bound_uses_the_disk_mass_and_largest_impact_speed():
     for gamma in (10.0, 20.0, 40.0):  # (below ~10 see the xfail below)
         for sc, study in ((light, light_cfg), (heavy, heavy_cfg)):
             bound = bound_for(sc, study, gamma)
-            scene.deck_parameters(sc, study, gamma_max=gamma, dt=0.999 * bound)
+            scene.deck_physics(sc, study, gamma_max=gamma, dt=0.999 * bound)
             with pytest.raises(TapcolumnError, match="exceeds the stability bound"):
-                scene.deck_parameters(sc, study, gamma_max=gamma, dt=1.001 * bound)
+                scene.deck_physics(sc, study, gamma_max=gamma, dt=1.001 * bound)
     assert bound_for(heavy, heavy_cfg, 20.0) > bound_for(light, light_cfg, 20.0)
     assert bound_for(light, light_cfg, 40.0) < bound_for(light, light_cfg, 10.0)
 
@@ -365,7 +364,7 @@ def test_deck_parameters_refuses_an_unvalidated_preset_above_the_bound():
     study = copy.deepcopy(study)
     study["presets"]["fast"]["dt_fraction"] = 0.3
     with pytest.raises(TapcolumnError) as info:
-        scene.deck_parameters(sc, study, gamma_max=20.0)
+        scene.deck_physics(sc, study, gamma_max=20.0)
     message = str(info.value)
     assert "\n" not in message
     assert "preset fast (dt_fraction 0.3)" in message and "exceeds the stability bound" in message
@@ -385,7 +384,7 @@ def test_deck_dt_at_fraction_0_2_is_never_rounded_past_the_bound():
                     "presets": {"edge": {**MINE, "dt_fraction": 0.2}},
                 }
             )
-            params = scene.deck_parameters(study["scenes"][0], study, gamma_max=gamma)
+            params = scene.deck_physics(study["scenes"][0], study, gamma_max=gamma)
             bound = 0.2 * params.collision_time
             assert params.dt <= bound, (h, gamma)
             assert params.dt == pytest.approx(bound, rel=1e-5)
@@ -399,17 +398,17 @@ def test_taps_harder_than_the_deck_dt_are_refused_before_the_engine(tmp_path, tr
     marker = trap
     sc, study = scene_and_config()
     study["presets"]["edge"] = {**MINE, "dt_fraction": 0.2}
-    params = scene.deck_parameters(sc, study, preset_name="edge", gamma_max=20.0)
+    params = scene.deck_physics(sc, study, preset_name="edge", gamma_max=20.0)
     scene.check_segment_time_step(params, [20.0, 3.0])  # the Gamma it was chosen for: fine
     out = tmp_path / "seg"
     with pytest.raises(TapcolumnError) as info:
-        engine.run_segment(params, [20.0, 25.0], out)
+        segment.run_segment(params, [20.0, 25.0], out)
     message = str(info.value)
     assert "exceeds the stability bound" in message and "Gamma = 25" in message
     assert "chosen for impact speeds up to 42" in message, message
     assert not out.exists() and not marker.exists()
     # the fast preset has room: 25 instead of 20 is well inside 0.2 t_c
-    fast = scene.deck_parameters(sc, study, gamma_max=20.0)
+    fast = scene.deck_physics(sc, study, gamma_max=20.0)
     scene.check_segment_time_step(fast, [25.0])
 
 
@@ -433,10 +432,7 @@ def test_jittered_segment_above_the_bound_is_refused_by_the_cli(tmp_path, trap, 
         "--segment",
         "0",
     ]
-    ns = argparse.Namespace(
-        config=Path(config), scene="H1.846_N8_mu0.5", kind="ramp", instance=0, segment=0
-    )
-    _, params, part = segment_context(ns)
+    part = segment_of_chain(Path(config), "H1.846_N8_mu0.5", "ramp", 0, 0).schedule
     assert part.gamma_applied.max() > 20.0, "no jittered Gamma above gamma_max: pick another seed"
     out = tmp_path / "seg"
     line = one_line(cli("segment", *args, "--out", str(out)))
@@ -455,7 +451,7 @@ def test_valid_preset_at_the_bound_with_low_gamma_gives_a_deck_or_one_line():
         }
     )
     try:
-        params = scene.deck_parameters(study["scenes"][0], study, gamma_max=5.0)
+        params = scene.deck_physics(study["scenes"][0], study, gamma_max=5.0)
     except TapcolumnError as exc:
         assert "\n" not in str(exc)
         return

@@ -35,7 +35,7 @@ def commands(deck: str) -> list[str]:
 def test_frictionless_deck_has_no_tangential_history_or_rotation(mu):
     study = cfg.load(REPO / "config.yaml")
     sc = cfg.derive_scene({"H": 1.846, "mu": mu}, study)
-    deck = commands(render_deck(scene.deck_parameters(sc, study)))
+    deck = commands(render_deck(scene.deck_physics(sc, study)))
     text = "\n".join(deck)
     assert "tangential history" not in text
     assert "coefficientFriction" not in text
@@ -47,7 +47,7 @@ def test_frictionless_deck_has_no_tangential_history_or_rotation(mu):
 def test_frictional_deck_has_tangential_history_and_rotation():
     study = cfg.load(REPO / "config.yaml")
     sc = cfg.derive_scene({"H": 1.846, "mu": 0.5}, study)
-    text = "\n".join(commands(render_deck(scene.deck_parameters(sc, study))))
+    text = "\n".join(commands(render_deck(scene.deck_physics(sc, study))))
     hertz = [line for line in text.splitlines() if "model hertz" in line]
     assert len(hertz) == 4 and all("tangential history" in line for line in hertz)
     assert "coefficientFriction peratomtypepair 2 0.5 0.5 0.5 0.5" in text
@@ -59,7 +59,7 @@ def test_frictional_deck_has_tangential_history_and_rotation():
 def test_settle_loop_puts_a_slow_frictional_column_to_rest_only_past_sleep_after(mu):
     study = cfg.load(REPO / "config.yaml")
     sc = cfg.derive_scene({"H": 1.846, "mu": mu}, study)
-    params = scene.deck_parameters(sc, study)
+    params = scene.deck_physics(sc, study)
     preset = study["presets"][study["preset"]]
     chunk = preset["settle_check_steps"] * params.dt
     assert params.sleep_after_checks == pytest.approx(preset["sleep_after"] / chunk, abs=1)
@@ -75,7 +75,7 @@ def test_settle_loop_puts_a_slow_frictional_column_to_rest_only_past_sleep_after
     spin = [line for line in deck if line.startswith("set") and "omegaz 0.0" in line]
     assert len(spin) == expected
     study["presets"]["never"] = {**preset, "sleep_after": preset["settle_budget"]}
-    never = scene.deck_parameters(sc, study, preset_name="never")
+    never = scene.deck_physics(sc, study, preset_name="never")
     assert not any("_sleep" in line for line in commands(render_deck(never)))
 
 

@@ -11,7 +11,6 @@ is intact, and that rerunning the segment gives the rows of the uninterrupted ru
 
 from __future__ import annotations
 
-import argparse
 import hashlib
 import io
 import os
@@ -28,9 +27,9 @@ import pandas as pd
 import pytest
 import yaml
 
-from tapcolumn import engine
-from tapcolumn.commands import segment_context
-from tapcolumn.errors import DumpError, EngineError
+from tapcolumn import observables, restarts, segment
+from tapcolumn.chain import segment as segment_of_chain
+from tapcolumn.errors import DumpError, EngineError, TapcolumnError
 
 REPO = Path(__file__).resolve().parent.parent
 TAPCOLUMN = Path(sys.executable).parent / "tapcolumn"
@@ -119,11 +118,8 @@ def assert_nothing_finished(seg_dir: Path) -> None:
 
 
 def params_of(chain: Chain, segment: int):
-    ns = argparse.Namespace(
-        config=chain.config, scene=SCENE, kind="ramp", instance=0, segment=segment
-    )
-    _, params, part = segment_context(ns)
-    return params, part
+    seg = segment_of_chain(chain.config, SCENE, "ramp", 0, segment)
+    return seg.physics, seg.schedule
 
 
 @pytest.fixture(scope="module")
@@ -193,7 +189,7 @@ def test_missing_engine_is_one_line_naming_it_before_any_run(tmp_path, monkeypat
     monkeypatch.setenv("PATH", str(empty))
     params, part = params_of(Chain(config, out, out), 0)
     with pytest.raises(EngineError, match="liggghts: engine not found on PATH"):
-        engine.run_segment(params, part.gamma_applied.tolist(), out)
+        segment.run_segment(params, part.gamma_applied.tolist(), out)
     assert not out.exists()
 
 
@@ -264,7 +260,7 @@ def test_engine_killed_mid_segment_keeps_nothing_and_resumes_identically(chain, 
     assert_died_mid_segment(seg1, line)
     assert_nothing_finished(seg1)
     assert sha256(prev / "final.restart") == before
-    engine.validate_restart(prev / "final.restart")  # still matches its record
+    restarts.validate_restart(prev / "final.restart")  # still matches its record
     # resume: the same command again, in the same directory
     again = run(segment_cmd(chain.config, 1, seg1, prev / "final.restart"))
     assert again.returncode == 0, again.stderr
@@ -297,7 +293,9 @@ def test_engine_crash_mid_segment_names_exit_status_and_log(chain, prev, tmp_pat
     seg1 = tmp_path / "seg1"
     monkeypatch.setenv("PATH", f"{bindir}{os.pathsep}{os.environ['PATH']}")
     with pytest.raises(EngineError) as info:
-        engine.run_segment(params, gammas, seg1, restart_in=prev / "final.restart", first_tap=first)
+        segment.run_segment(
+            params, gammas, seg1, restart_in=prev / "final.restart", first_tap=first
+        )
     line = str(info.value)
     assert "\n" not in line
     assert "taps 3-5: engine stopped (exit status 139)" in line, line
@@ -305,8 +303,14 @@ def test_engine_crash_mid_segment_names_exit_status_and_log(chain, prev, tmp_pat
     assert_nothing_finished(seg1)
     assert sha256(prev / "final.restart") == before
     monkeypatch.undo()
-    table = engine.run_segment(
-        params, gammas, seg1, restart_in=prev / "final.restart", first_tap=first
+    seg = segment_of_chain(chain.config, SCENE, "ramp", 0, 1)
+    table = segment.run_segment(
+        params,
+        gammas,
+        seg1,
+        restart_in=prev / "final.restart",
+        first_tap=first,
+        annotate=seg.chain_columns,
     )
     assert table.tap.tolist() == [3, 4, 5]
     assert physics_bytes(seg1 / "taps.parquet") == physics_bytes(chain.seg1 / "taps.parquet")
@@ -345,7 +349,7 @@ def test_corrupted_restart_refused_before_the_engine_naming_the_file(chain, prev
     assert f"{restart}: restart file is corrupted ({len(data)} bytes; its sha256 differs" in line
     restart.write_bytes(bytes(data) + b"\0")  # longer than recorded
     assert "restart file is corrupted" in one_line(_segment1(chain, restart, out, env))
-    record = engine.restart_record(restart)
+    record = restarts.restart_record(restart)
     record.write_text("not a record\n")
     line = one_line(_segment1(chain, restart, out, env))
     assert f"{record}: malformed restart record" in line, line
@@ -357,7 +361,7 @@ def test_restart_without_record_checked_for_the_header_and_by_the_engine(chain, 
     before the engine; a heavily truncated one is refused by LIGGGHTS, and the message names
     the file (LIGGGHTS' own 'Did not assign all atoms correctly' does not)."""
     restart = prev / "final.restart"
-    engine.restart_record(restart).unlink()
+    restarts.restart_record(restart).unlink()
     data = restart.read_bytes()
     env, marker = trap_env(tmp_path)
     restart.write_bytes(b"\x00" * len(data))
@@ -377,7 +381,7 @@ def test_liggghts_reads_a_restart_missing_its_last_bytes_without_complaint(chain
     from a file cut short by a few bytes as if it were whole. (Documents engine behaviour: if
     this starts failing, LIGGGHTS checks more than it did.)"""
     restart = prev / "final.restart"
-    engine.restart_record(restart).unlink()
+    restarts.restart_record(restart).unlink()
     restart.write_bytes(restart.read_bytes()[:-8])
     out = tmp_path / "seg1"
     proc = _segment1(chain, restart, out)
@@ -441,7 +445,7 @@ def test_damaged_dump_or_log_gives_dump_error_naming_the_file(chain, tmp_path, d
         log.unlink()
     params, _ = params_of(chain, 1)
     with pytest.raises(DumpError) as info:
-        engine.parse_run_dir(params, run_dir)
+        observables.parse_run_dir(params, run_dir)
     message = str(info.value)
     assert "\n" not in message and str(run_dir) in message
     assert expected in message, message
@@ -452,7 +456,7 @@ def test_no_truncation_of_the_dump_changes_the_rows_silently(chain, tmp_path):
     naming the file or returns exactly the rows of the whole dump. (Cutting only the last
     characters of the last line - the radius column, which the rows do not use - is read.)"""
     params, _ = params_of(chain, 1)
-    reference = engine.parse_run_dir(params, chain.seg1).drop(columns=["cpu_seconds"])
+    reference = observables.parse_run_dir(params, chain.seg1).drop(columns=["cpu_seconds"])
     run_dir = _damaged_copy(chain, tmp_path)
     text = (run_dir / "settled.dump").read_text()
     start = _frame_starts(text)[-1]
@@ -460,7 +464,7 @@ def test_no_truncation_of_the_dump_changes_the_rows_silently(chain, tmp_path):
     for end in range(start, len(text), 5):
         (run_dir / "settled.dump").write_text(text[:end])
         try:
-            table = engine.parse_run_dir(params, run_dir)
+            table = observables.parse_run_dir(params, run_dir)
         except DumpError as exc:
             assert "settled.dump" in str(exc) and "\n" not in str(exc)
             outcomes["refused"] += 1
@@ -470,38 +474,26 @@ def test_no_truncation_of_the_dump_changes_the_rows_silently(chain, tmp_path):
     assert outcomes["refused"] > 0
 
 
-def test_parse_segment_refuses_damaged_and_unfinished_dirs_with_one_line(chain, tmp_path):
+def test_damaged_and_unfinished_run_dirs_are_refused_with_one_line(chain, tmp_path):
+    """The job that ran a segment computes its rows once: a damaged dump is refused naming the
+    file, and a run cut short (log and dump agree, one tap) is not the slice the schedule asks."""
+    params, _ = params_of(chain, 1)
     run_dir = _damaged_copy(chain, tmp_path)
     text = (run_dir / "settled.dump").read_text()
     (run_dir / "settled.dump").write_text(text[: len(text) * 2 // 3])
-    rows = tmp_path / "rows.parquet"
-    args = [
-        str(TAPCOLUMN),
-        "parse-segment",
-        "--config",
-        str(chain.config),
-        "--scene",
-        SCENE,
-        "--kind",
-        "ramp",
-        "--instance",
-        "0",
-        "--segment",
-        "1",
-    ]
-    line = one_line(run([*args, "--dir", str(run_dir), "--out", str(rows)]))
-    assert f"{run_dir}/settled.dump" in line, line
-    assert not rows.exists()
-    # a run cut short (its log and dump agree, one tap): not the segment the schedule expects
+    with pytest.raises(DumpError) as info:
+        observables.parse_run_dir(params, run_dir)
+    assert f"{run_dir}/settled.dump" in str(info.value) and "\n" not in str(info.value)
     short = Path(shutil.copytree(chain.seg1, tmp_path / "short"))
     body = (short / "log.liggghts").read_text()
     cut = TAP_RECORD.search(body).start()
     (short / "log.liggghts").write_text(body[: body.index("\n", cut) + 1])
     dump = (short / "settled.dump").read_text()
     (short / "settled.dump").write_text(dump[: _frame_starts(dump)[1]])
-    line = one_line(run([*args, "--dir", str(short), "--out", str(rows)]))
-    assert "taps 3-3 do not match the schedule" in line, line
-    assert not rows.exists()
+    rows = observables.parse_run_dir(params, short)
+    seg = segment_of_chain(chain.config, SCENE, "ramp", 0, 1)
+    with pytest.raises(TapcolumnError, match="taps 3-3 do not match the schedule"):
+        seg.chain_columns(rows)
 
 
 # --- a violated invariant -------------------------------------------------------------------------
@@ -511,10 +503,10 @@ def test_violated_invariant_stops_with_one_line_and_keeps_only_evidence(
     chain, prev, tmp_path, monkeypatch
 ):
     params, part = params_of(chain, 1)
-    monkeypatch.setattr(engine, "SETTLED_OVERLAP_BOUND", 1e-9)  # any real contact violates it
+    monkeypatch.setattr(observables, "SETTLED_OVERLAP_BOUND", 1e-9)  # any real contact violates it
     seg1 = tmp_path / "seg1"
     with pytest.raises(EngineError) as info:
-        engine.run_segment(
+        segment.run_segment(
             params,
             part.gamma_applied.tolist(),
             seg1,

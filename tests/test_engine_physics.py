@@ -18,10 +18,11 @@ import pytest
 from deck_text import deck_commands
 
 from analysis import bowles_ashwin
-from tapcolumn import calibration, contact, engine, scene
+from tapcolumn import calibration, contact, engine_log, restitution, scene
 from tapcolumn import config as cfg
-from tapcolumn.engine import run_segment
+from tapcolumn.deck import DeckPhysics
 from tapcolumn.render import render_deck
+from tapcolumn.segment import run_segment
 
 REPO = Path(__file__).resolve().parent.parent
 CONFIG = cfg.load(REPO / "config.yaml")
@@ -39,13 +40,13 @@ STATIC_OVERLAP_TOLERANCE = 0.01  # relative to the Hertz static overlap of a dis
 
 def short_scene(
     n: int, mu: float, preset: str, gamma_max: float | None = None, unit_mass: bool = True
-) -> scene.DeckParameters:
+) -> DeckPhysics:
     """Deck parameters of an H = 1.846 scene of n disks, each of mass 1 if unit_mass."""
     config = copy.deepcopy(CONFIG)
     if unit_mass:
         config["material"]["total_mass"] = float(n)
     sc = cfg.derive_scene({"H": H_WIDE, "mu": mu, "N": n}, config)
-    return scene.deck_parameters(sc, config, preset_name=preset, gamma_max=gamma_max)
+    return scene.deck_physics(sc, config, preset_name=preset, gamma_max=gamma_max)
 
 
 def default_scene(mu: float = 1e-5) -> dict[str, Any]:
@@ -58,15 +59,15 @@ def default_scene(mu: float = 1e-5) -> dict[str, Any]:
 
 @pytest.mark.engine
 @pytest.mark.parametrize("speed", IMPACT_SPEEDS)
-@pytest.mark.parametrize("kind", calibration.KINDS)
+@pytest.mark.parametrize("kind", restitution.KINDS)
 @pytest.mark.parametrize("preset", sorted({CONFIG["preset"], "accurate"}))
 def test_effective_restitution(preset: str, kind: str, speed: float) -> None:
     """A disk dropped on the base and a head-on pair leave at e = 0.058 +- 0.003."""
-    params = scene.deck_parameters(default_scene(), CONFIG, preset_name=preset)
+    params = scene.deck_physics(default_scene(), CONFIG, preset_name=preset)
     e = calibration.effective_restitution(params, speed, kind)
-    pair = calibration.impact_contact(params, kind)
+    pair = restitution.impact_contact(params, kind)
     ratio = params.dt / contact.collision_time(pair, speed)
-    replica = calibration.discrete_restitution(params.restitution_input, speed, pair, params.dt)
+    replica = restitution.discrete_restitution(params.restitution_input, speed, pair, params.dt)
     assert abs(e - TARGET_RESTITUTION) <= RESTITUTION_TOLERANCE, (
         f"{preset} {kind} impact at v = {speed}: e_eff = {e:.5f}, target "
         f"{TARGET_RESTITUTION} +- {RESTITUTION_TOLERANCE} (engine input "
@@ -76,15 +77,15 @@ def test_effective_restitution(preset: str, kind: str, speed: float) -> None:
 
 
 @pytest.mark.engine
-@pytest.mark.parametrize("kind", calibration.KINDS)
+@pytest.mark.parametrize("kind", restitution.KINDS)
 @pytest.mark.parametrize("preset", sorted({CONFIG["preset"], "accurate"}))
 def test_discrete_replica_reproduces_engine_restitution(preset: str, kind: str) -> None:
-    """calibration.discrete_restitution (the engine's contact arithmetic replayed in Python, the
+    """restitution.discrete_restitution (the engine's contact arithmetic replayed in Python, the
     basis of any input correction) gives the engine's e_eff within 2e-5 at v = 10."""
-    params = scene.deck_parameters(default_scene(), CONFIG, preset_name=preset)
+    params = scene.deck_physics(default_scene(), CONFIG, preset_name=preset)
     e = calibration.effective_restitution(params, 10.0, kind)
-    pair = calibration.impact_contact(params, kind)
-    replica = calibration.discrete_restitution(params.restitution_input, 10.0, pair, params.dt)
+    pair = restitution.impact_contact(params, kind)
+    replica = restitution.discrete_restitution(params.restitution_input, 10.0, pair, params.dt)
     assert e == pytest.approx(replica, abs=2e-5)
 
 
@@ -98,7 +99,7 @@ def test_flight_lasts_two_v0_over_g_and_single_disk_rests_on_base(tmp_path: Path
     gammas = [0.5, 1.3, 2.0]
     params = short_scene(1, 1e-5, CONFIG["preset"], gamma_max=max(gammas))
     table = run_segment(params, gammas, tmp_path)
-    flights = engine.flight_steps(tmp_path / "log.liggghts")
+    flights = engine_log.flight_steps(tmp_path / "log.liggghts")
     assert len(flights) == len(gammas)
     for gamma, steps in zip(gammas, flights, strict=True):
         flight_time = 2.0 * gamma / params.gravity
@@ -157,9 +158,8 @@ def test_frictionless_settled_columns_are_exact_states(tmp_path: Path) -> None:
 def test_overlap_below_one_percent_at_gamma_20(tmp_path: Path) -> None:
     """N = 24, accurate preset, one tap at Gamma = 20: the deepest pair or wall overlap during
     the whole tap stays below 1 % sigma, and no disk ever leaves the channel."""
-    params = scene.deck_parameters(default_scene(), CONFIG, preset_name="accurate")
-    params.monitor_overlap_every = OVERLAP_MONITOR_EVERY
-    table = run_segment(params, [20.0], tmp_path)
+    params = scene.deck_physics(default_scene(), CONFIG, preset_name="accurate")
+    table = run_segment(params, [20.0], tmp_path, monitor_overlap_every=OVERLAP_MONITOR_EVERY)
     (row,) = table.itertuples()
     assert row.max_overlap < OVERLAP_LIMIT, f"max overlap {row.max_overlap:.4g} sigma"
     monitor = np.loadtxt(tmp_path / "overlaps.txt", comments="#", ndmin=2)
@@ -214,11 +214,11 @@ def friction_machinery(text: str) -> dict[str, Any]:
 
 @pytest.mark.parametrize("deck", ["tap", "impact"])
 def test_frictionless_decks_have_no_tangential_history_or_rotation(deck: str) -> None:
-    frictionless = scene.deck_parameters(default_scene(1e-5), CONFIG)
-    frictional = scene.deck_parameters(default_scene(0.5), CONFIG)
+    frictionless = scene.deck_physics(default_scene(1e-5), CONFIG)
+    frictional = scene.deck_physics(default_scene(0.5), CONFIG)
     assert not frictionless.frictional and frictional.frictional
 
-    def render(params: scene.DeckParameters) -> str:
+    def render(params: DeckPhysics) -> str:
         if deck == "tap":
             return render_deck(params)
         return calibration.render_impact(params, calibration.impact_setup(params, 1.0, "base"))

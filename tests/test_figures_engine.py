@@ -9,7 +9,6 @@ from __future__ import annotations
 import copy
 import math
 import re
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -23,8 +22,10 @@ from analysis import dumps, geometry
 from analysis.figures import fig1_columns, tap_movie
 from tapcolumn import config as cfg
 from tapcolumn import scene
-from tapcolumn.engine import MOVIE_FILE, parse_log, run_segment
+from tapcolumn.deck import DeckFiles, DeckPhysics
+from tapcolumn.engine_log import parse_log
 from tapcolumn.render import render_deck
+from tapcolumn.segment import MOVIE_FILE, run_segment
 
 REPO = Path(__file__).resolve().parent.parent
 CONFIG = cfg.load(REPO / "config.yaml")
@@ -124,11 +125,11 @@ def test_fig1_writes_png_and_pdf_and_rejects_an_empty_table(tmp_path: Path) -> N
         fig1_columns.draw(taps=taps.iloc[:0], out=tmp_path / "empty")
 
 
-def short_scene(n: int, gamma_max: float) -> scene.DeckParameters:
+def short_scene(n: int, gamma_max: float) -> DeckPhysics:
     config = copy.deepcopy(CONFIG)
     config["material"]["total_mass"] = float(n)  # disks of mass 1
     sc = cfg.derive_scene({"H": 1.846, "mu": 0.5, "N": n}, config)
-    return scene.deck_parameters(sc, config, preset_name="fast", gamma_max=gamma_max)
+    return scene.deck_physics(sc, config, preset_name="fast", gamma_max=gamma_max)
 
 
 def commands(deck: str) -> list[str]:
@@ -137,10 +138,10 @@ def commands(deck: str) -> list[str]:
 
 def test_movie_dump_only_when_movie_every_is_positive() -> None:
     params = short_scene(6, 2.0)
-    assert params.movie_every == 0
+    assert DeckFiles().movie_every == 0
     default = render_deck(params)
     assert "movie" not in default and MOVIE_FILE not in default
-    deck = commands(render_deck(replace(params, movie_every=250)))
+    deck = commands(render_deck(params, DeckFiles(movie_every=250)))
     dump = [c for c in deck if c.startswith("dump ")]
     assert len(dump) == 1
     assert re.fullmatch(
@@ -160,8 +161,8 @@ def test_movie_tap_dumps_every_disk_every_movie_every_steps(tmp_path: Path) -> N
     multiple of movie_every from the start of the tap to its end, each with all six disks,
     and the tap_movie module turns it into a GIF of that many frames."""
     n, gamma, every = 6, 2.0, 200
-    params = replace(short_scene(n, gamma), movie_every=every)
-    table = run_segment(params, [gamma], tmp_path)
+    params = short_scene(n, gamma)
+    table = run_segment(params, [gamma], tmp_path, movie_every=every)
     assert len(table) == 1
     start, records = parse_log(tmp_path / "log.liggghts")
     end = records[-1]["step"]

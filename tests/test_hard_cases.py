@@ -1,6 +1,6 @@
 """Hard cases stay numerically stable (issue 7): real LIGGGHTS runs at the `fast` preset.
 
-Each case runs a few taps through `tapcolumn.engine.run_segment`, which already stops on a
+Each case runs a few taps through `tapcolumn.segment.run_segment`, which already stops on a
 violated invariant (finite, settled overlap < 0.1 sigma over all disk pairs and walls, vertical
 order, at rest); the tests check the invariants again and then that the values are physical:
 
@@ -41,7 +41,8 @@ import pytest
 
 from analysis import bowles_ashwin, geometry
 from tapcolumn import config as cfg
-from tapcolumn import contact, engine, scene
+from tapcolumn import contact, observables, scene, segment
+from tapcolumn.deck import DeckPhysics
 from tapcolumn.errors import EngineError
 
 REPO = Path(__file__).resolve().parent.parent
@@ -64,7 +65,7 @@ class Case:
     youngs: float | None = None  # Young's modulus instead of the fast preset's
 
 
-def deck(case: Case, seed: int = 1) -> scene.DeckParameters:
+def deck(case: Case, seed: int = 1) -> DeckPhysics:
     """Deck parameters of a case, through the same validation as a config file."""
     raw = copy.deepcopy(CONFIG)
     sc = {"H": case.H, "mu": case.mu, "N": case.N}
@@ -80,34 +81,35 @@ def deck(case: Case, seed: int = 1) -> scene.DeckParameters:
             "youngs_modulus": case.youngs,
         }
     study = cfg.validate(raw, source="hard case")
-    params = scene.deck_parameters(
+    params = scene.deck_physics(
         study["scenes"][0], study, seed=seed, preset_name="fast", gamma_max=case.gamma
     )
-    params.monitor_overlap_every = case.monitor
     return params
 
 
-def tap(case: Case, out: Path, seed: int = 1) -> tuple[scene.DeckParameters, pd.DataFrame]:
+def tap(case: Case, out: Path, seed: int = 1) -> tuple[DeckPhysics, pd.DataFrame]:
     params = deck(case, seed)
-    table = engine.run_segment(params, [case.gamma] * case.taps, out)
+    table = segment.run_segment(
+        params, [case.gamma] * case.taps, out, monitor_overlap_every=case.monitor
+    )
     assert len(table) == case.taps
     return params, table
 
 
-def static_bound(params: scene.DeckParameters) -> float:
+def static_bound(params: DeckPhysics) -> float:
     weight = params.N * params.mass * params.gravity
     pair, _ = contact.disk_contacts(params.mass, 0.5, params.youngs, params.poisson)
     return contact.static_overlap(pair, 2.0 * weight / geometry.zigzag_gap(params.H))
 
 
-def impact_bound(params: scene.DeckParameters) -> float:
+def impact_bound(params: DeckPhysics) -> float:
     contacts = contact.disk_contacts(params.mass, 0.5, params.youngs, params.poisson)
     return max(contact.max_impact_overlap(c, params.impact_speed) for c in contacts)
 
 
-def assert_physical(params: scene.DeckParameters, table: pd.DataFrame) -> dict[str, float]:
+def assert_physical(params: DeckPhysics, table: pd.DataFrame) -> dict[str, float]:
     """The invariants and the physical bounds of the module docstring; returns the extremes."""
-    engine.check_invariants(params, table)
+    observables.check_invariants(params, table)
     h, n = params.H, params.N
     states = bowles_ashwin.allowed_states(n, h)
     phi_max, phi_min = states.phi.max(), states.phi.min()
@@ -119,7 +121,7 @@ def assert_physical(params: scene.DeckParameters, table: pd.DataFrame) -> dict[s
         assert np.isfinite(ys).all() and np.isfinite(xs).all()
         assert row.order_ok, f"tap {row.tap}: disks swapped"
         assert row.ke_max < params.settle_ke_abs, f"tap {row.tap}: not at rest"
-        d_pair = engine.any_pair_overlap(xs, ys)
+        d_pair = observables.any_pair_overlap(xs, ys)
         d_wall = geometry.wall_overlap(xs, ys, h)
         assert max(d_pair, d_wall) < bound, (
             f"tap {row.tap}: settled overlap {max(d_pair, d_wall):.3g} >= bound {bound:.3g}"
@@ -202,7 +204,7 @@ def test_at_the_edge_h_1_865(tmp_path, mu):
         ys, xs = np.asarray(row.heights), np.asarray(row.xs)
         next_nearest = 1.0 - np.hypot(xs[2:] - xs[:-2], ys[2:] - ys[:-2])
         assert 0.0 < next_nearest.max() < worst["bound"]  # they touch (1.6-2.5e-4 sigma seen)
-        assert next_nearest.max() <= engine.any_pair_overlap(xs, ys) + 1e-12
+        assert next_nearest.max() <= observables.any_pair_overlap(xs, ys) + 1e-12
 
 
 # --- restitution -------------------------------------------------------------------------------
@@ -224,13 +226,13 @@ def test_restitution_0_01_is_refused_by_liggghts_with_one_line(tmp_path):
     params = deck(Case(H=1.846, mu=0.5, gamma=20.0, taps=1, restitution=0.01))
     assert params.restitution_input < 0.05
     with pytest.raises(EngineError) as info:
-        engine.run_segment(params, [20.0], tmp_path)
+        segment.run_segment(params, [20.0], tmp_path)
     message = str(info.value)
     assert "\n" not in message
     # refused before the engine starts, naming the scene, the restitution and the limit
     assert "restitution = 0.01 needs engine input" in message
     assert "LIGGGHTS 3.8 accepts only 0.05 < e <= 1" in message
-    assert not any((tmp_path / n).exists() for n in engine.OUTPUTS)
+    assert not any((tmp_path / n).exists() for n in segment.OUTPUTS)
     assert not (tmp_path / "failed").exists()
 
 
@@ -301,7 +303,7 @@ def test_heavy_frictionless_tall_column_settles(tmp_path):
         message = str(exc)
         assert "\n" not in message
         assert "not settled after 200.0 time units (max disk KE" in message, message
-        assert not any((tmp_path / n).exists() for n in engine.OUTPUTS)
+        assert not any((tmp_path / n).exists() for n in segment.OUTPUTS)
         raise
     assert_physical(params, table)
 

@@ -22,10 +22,11 @@ import pytest
 from deck_text import deck_commands as commands
 
 from analysis import bowles_ashwin
-from tapcolumn import calibration, contact, engine, engines, scene
+from tapcolumn import calibration, contact, engine_log, engines, restitution, scene
 from tapcolumn import config as cfg
-from tapcolumn.engine import run_segment
-from tapcolumn.render import environment, render_deck
+from tapcolumn.deck import DeckPhysics, template_values
+from tapcolumn.render import render_deck, render_template
+from tapcolumn.segment import run_segment
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / "benchmarks"))
@@ -50,14 +51,12 @@ CROSS_SIGMAS = 3.0  # |phi_LAMMPS - phi_LIGGGHTS| within this many standard erro
 lammps_engine = [pytest.mark.engine, pytest.mark.lammps]
 
 
-def short_scene(
-    n: int, mu: float, preset: str, gamma_max: float | None = None
-) -> scene.DeckParameters:
+def short_scene(n: int, mu: float, preset: str, gamma_max: float | None = None) -> DeckPhysics:
     """Deck parameters of an H = 1.846 scene of n disks of mass 1."""
     config = copy.deepcopy(CONFIG)
     config["material"]["total_mass"] = float(n)
     sc = cfg.derive_scene({"H": H_WIDE, "mu": mu, "N": n}, config)
-    return scene.deck_parameters(sc, config, preset_name=preset, gamma_max=gamma_max)
+    return scene.deck_physics(sc, config, preset_name=preset, gamma_max=gamma_max)
 
 
 def default_scene(mu: float = 1e-5) -> dict:
@@ -157,7 +156,7 @@ def _common(cmds: list[list[str]]) -> dict:
 def test_decks_of_both_engines_encode_the_same_physics(mu: float) -> None:
     """H (the right wall), N, disk mass, E, nu, e, mu, dt, g and the pour read back from the
     rendered LIGGGHTS and LAMMPS decks of one scene are equal, and equal the scene model's."""
-    params = scene.deck_parameters(default_scene(mu), CONFIG)
+    params = scene.deck_physics(default_scene(mu), CONFIG)
     lig = liggghts_physics(render_deck(params, "liggghts"))
     lmp = lammps_physics(render_deck(params, "lammps"))
     for key in ("N", "E", "nu", "e", "mu", "dt", "g", "dimension", "pour", "walls"):
@@ -188,14 +187,14 @@ def test_lammps_decks_have_only_the_effects_a_scene_calls_for(deck: str) -> None
     """Frictionless: no tangential force, translation only; frictional: Mindlin with Coulomb mu,
     disk inertia (nve/sphere disc). limit_damping is never on (it raises e_eff to 0.22)."""
 
-    def render(params: scene.DeckParameters) -> str:
+    def render(params: DeckPhysics) -> str:
         if deck == "tap":
             return render_deck(params, "lammps")
         impact = calibration.impact_setup(params, 1.0, "base")
         return calibration.render_impact(params, impact, "lammps")
 
-    loose = render(scene.deck_parameters(default_scene(1e-5), CONFIG))
-    rough = render(scene.deck_parameters(default_scene(0.5), CONFIG))
+    loose = render(scene.deck_physics(default_scene(1e-5), CONFIG))
+    rough = render(scene.deck_physics(default_scene(0.5), CONFIG))
     assert lammps_physics(loose)["tangential"] == {"linear_nohistory"}
     assert lammps_physics(loose)["mu"] == 0.0
     assert lammps_physics(loose)["integrators"] == ["nve"]
@@ -230,16 +229,16 @@ def test_lammps_command_runs_the_engine_binary_itself() -> None:
 @pytest.mark.engine
 @pytest.mark.lammps
 @pytest.mark.parametrize("speed", IMPACT_SPEEDS)
-@pytest.mark.parametrize("kind", calibration.KINDS)
+@pytest.mark.parametrize("kind", restitution.KINDS)
 @pytest.mark.parametrize("preset", sorted({CONFIG["preset"], "accurate"}))
 def test_lammps_effective_restitution(preset: str, kind: str, speed: float) -> None:
     """A disk dropped on the base and a head-on pair leave at e = 0.058 +- 0.003 (engine input
     centred by scene.engine_restitution), and LAMMPS' e_eff is the LIGGGHTS contact law's
-    (calibration.discrete_restitution) within 5e-5: one input serves both engines."""
-    params = scene.deck_parameters(default_scene(), CONFIG, preset_name=preset)
+    (restitution.discrete_restitution) within 5e-5: one input serves both engines."""
+    params = scene.deck_physics(default_scene(), CONFIG, preset_name=preset)
     e = calibration.effective_restitution(params, speed, kind, engine="lammps")
-    pair = calibration.impact_contact(params, kind)
-    replica = calibration.discrete_restitution(params.restitution_input, speed, pair, params.dt)
+    pair = restitution.impact_contact(params, kind)
+    replica = restitution.discrete_restitution(params.restitution_input, speed, pair, params.dt)
     assert e == pytest.approx(replica, abs=REPLICA_TOLERANCE), "LAMMPS differs from LIGGGHTS' law"
     assert abs(e - TARGET_RESTITUTION) <= RESTITUTION_TOLERANCE, (
         f"{preset} {kind} impact at v = {speed}: e_eff = {e:.5f}, target "
@@ -250,10 +249,10 @@ def test_lammps_effective_restitution(preset: str, kind: str, speed: float) -> N
 
 @pytest.mark.engine
 @pytest.mark.lammps
-@pytest.mark.parametrize("kind", calibration.KINDS)
+@pytest.mark.parametrize("kind", restitution.KINDS)
 def test_both_engines_give_the_same_impact(kind: str) -> None:
     """At v = 10 the two engines' e_eff and rebound height agree to 2e-5 (one contact law)."""
-    params = scene.deck_parameters(default_scene(), CONFIG)
+    params = scene.deck_physics(default_scene(), CONFIG)
     lig = calibration.run_impact(params, 10.0, kind, engine="liggghts")
     lmp = calibration.run_impact(params, 10.0, kind, engine="lammps")
     assert lmp["restitution"] == pytest.approx(lig["restitution"], abs=2e-5)
@@ -272,7 +271,7 @@ def test_lammps_flight_lasts_two_v0_over_g_and_disk_rests_on_base(tmp_path: Path
     gammas = [0.5, 1.3, 2.0]
     params = short_scene(1, 1e-5, CONFIG["preset"], gamma_max=max(gammas))
     table = run_segment(params, gammas, tmp_path, engine="lammps")
-    flights = engine.flight_steps(tmp_path / "log.liggghts")
+    flights = engine_log.flight_steps(tmp_path / "log.lammps")
     assert flights == [round(2.0 * g / params.gravity / params.dt) for g in gammas]
     checks = np.rint(table.settle_time / (params.settle_check_steps * params.dt)).astype(int)
     assert (table.steps == np.array(flights) + checks * params.settle_check_steps).all()
@@ -319,14 +318,14 @@ _SLIDE_RE = re.compile(r"^TAPCOLUMN_SLIDE (\d+) (\S+) (\S+) (\S+)")
 
 
 def slide(
-    params: scene.DeckParameters, v0: float, steps: int, eng: str, work: Path, settle: bool = False
+    params: DeckPhysics, v0: float, steps: int, eng: str, work: Path, settle: bool = False
 ) -> subprocess.CompletedProcess:
     """Run slide.in.j2: a disk set sliding at v0 along the base for `steps` steps, then (with
     `settle`) the tap deck's settle loop."""
     wall = contact.disk_contacts(params.mass, scene.RADIUS, params.youngs, params.poisson)[1]
     y = scene.RADIUS - contact.static_overlap(wall, params.mass * params.gravity)
     state = {"x": params.H / 2, "y": y, "vx": v0, "steps": steps, "settle": settle}
-    deck = environment(eng).get_template("slide.in.j2").render(p=params.as_dict(), s=state)
+    deck = render_template("slide.in.j2", eng, p=template_values(params), s=state)
     work.mkdir(parents=True, exist_ok=True)
     (work / "in.slide").write_text(deck)
     return subprocess.run(
@@ -339,7 +338,7 @@ def slide(
     )
 
 
-def run_slide(params: scene.DeckParameters, v0: float, steps: int, eng: str, work: Path) -> float:
+def run_slide(params: DeckPhysics, v0: float, steps: int, eng: str, work: Path) -> float:
     """Velocity of a disk set sliding at v0 along the base, `steps` steps later."""
     proc = slide(params, v0, steps, eng, work)
     found = [m for line in proc.stdout.splitlines() if (m := _SLIDE_RE.match(line))]
@@ -385,7 +384,7 @@ def test_sliding_disk_shows_liggghts_uncapped_tangential_damping(tmp_path: Path)
 _SETTLED_RE = re.compile(r"^TAPCOLUMN_SETTLED (\S+) (\S+) (\S+) (\S+)")
 
 
-def rolling_scene(sleep_after: float) -> scene.DeckParameters:
+def rolling_scene(sleep_after: float) -> DeckPhysics:
     """One frictional disk of mass 1, fast preset, a 6-time-unit settle budget."""
     config = copy.deepcopy(CONFIG)
     config["material"]["total_mass"] = 1.0
@@ -395,7 +394,7 @@ def rolling_scene(sleep_after: float) -> scene.DeckParameters:
         "sleep_after": sleep_after,
     }
     sc = cfg.derive_scene({"H": H_WIDE, "mu": 0.5, "N": 1}, config)
-    return scene.deck_parameters(sc, config, preset_name="roll", gamma_max=5.0)
+    return scene.deck_physics(sc, config, preset_name="roll", gamma_max=5.0)
 
 
 @pytest.mark.engine
@@ -443,7 +442,7 @@ def test_lammps_chain_continues_from_restart_with_contact_history(tmp_path: Path
         first_tap=2,
     )
     assert first.tap.tolist() == [0, 1] and second.tap.tolist() == [2, 3]
-    log = (tmp_path / "seg1" / "log.liggghts").read_text()
+    log = (tmp_path / "seg1" / "log.lammps").read_text()
     assert "NEIGH_HISTORY" in log  # pair contact history restored from the restart
     assert log.count("Resetting peratom fix info from restart file") >= 3  # the three walls
 

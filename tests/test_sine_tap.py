@@ -13,25 +13,26 @@ import pytest
 
 from tapcolumn import config as cfg
 from tapcolumn import scene
-from tapcolumn.engine import run_segment
+from tapcolumn.deck import DeckPhysics
 from tapcolumn.render import render_deck
+from tapcolumn.segment import run_segment
 
 REPO = Path(__file__).resolve().parent.parent
 CONFIG = cfg.load(REPO / "config.yaml")
 
 
-def sine_scene(n: int = 8, mu: float = 1e-5) -> scene.DeckParameters:
+def sine_scene(n: int = 8, mu: float = 1e-5) -> DeckPhysics:
     config = copy.deepcopy(CONFIG)
     config["material"]["total_mass"] = float(n)
     sc = cfg.derive_scene(
         {"H": 1.846, "mu": mu, "N": n, "tap": "sine", "sine_frequency": 1.0}, config
     )
-    return scene.deck_parameters(sc, config, gamma_max=5.0)
+    return scene.deck_physics(sc, config, gamma_max=5.0)
 
 
 def test_only_a_sine_scene_has_the_time_dependent_gravity():
     sine = render_deck(sine_scene())
-    kick = render_deck(scene.deck_parameters(CONFIG["scenes"][0], CONFIG))
+    kick = render_deck(scene.deck_physics(CONFIG["scenes"][0], CONFIG))
     assert "v_g_sine" in sine and "v_g_sine" not in kick
     assert "move/mesh" not in sine  # exact in the container frame: no moving walls
 

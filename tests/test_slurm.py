@@ -157,7 +157,7 @@ SMOKE_SEGMENTS = [
 SMOKE_SLURM_COMMENTS = sorted(
     [
         f"rule_{rule}_wildcards_{scene}_{kind}_{instance}_{segment}"
-        for rule in ("simulate_segment", "parse_segment")
+        for rule in ("simulate_segment",)
         for scene, kind, instance, segment in SMOKE_SEGMENTS
     ]
     + ["rule_tables"]

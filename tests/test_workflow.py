@@ -14,6 +14,9 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from tapcolumn import config as cfg
+from tapcolumn import layout
+
 REPO = Path(__file__).resolve().parent.parent
 BIN = Path(sys.executable).parent
 SMOKE = REPO / "config" / "smoke.yaml"
@@ -100,7 +103,7 @@ def test_kill_and_resume_gives_the_uninterrupted_tables(smoke_run, tmp_path):
         stderr=subprocess.DEVNULL,
         start_new_session=True,
     )
-    first_segment = tmp_path / RESULTS / "chains/H1.846_N24_mu0.5/ramp/i0/seg0/rows.parquet"
+    first_segment = tmp_path / RESULTS / "chains/H1.846_N24_mu0.5/ramp/i0/seg0/taps.parquet"
     deadline = time.monotonic() + 300
     while not first_segment.exists() and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.2)
@@ -123,18 +126,71 @@ def test_same_config_and_seed_give_byte_identical_taps(smoke_run, tmp_path):
     assert (tmp_path / RESULTS / "taps.parquet").read_bytes() == first
 
 
-def test_truncated_dump_fails_the_parse_rule_and_keeps_tables(smoke_run, tmp_path):
+def test_damaged_segment_table_fails_the_tables_rule_and_keeps_tables(smoke_run, tmp_path):
+    """Rows are computed once, by the job that ran the segment; a segment table damaged later
+    stops the tables rule with one line naming it, and the finished tables are kept."""
     work = tmp_path / "w"
     shutil.copytree(smoke_run, work, symlinks=True)
     taps_before = (work / RESULTS / "taps.parquet").read_bytes()
-    dump = work / RESULTS / "chains/H1.846_N24_mu1e-05/ramp/i0/seg1/settled.dump"
-    text = dump.read_text()
-    dump.write_text(text[: len(text) // 2])  # truncated mid-frame, newer than its rows
+    seg = work / RESULTS / "chains/H1.846_N24_mu1e-05/ramp/i0/seg1/taps.parquet"
+    data = seg.read_bytes()
+    seg.write_bytes(data[: len(data) // 2])  # truncated, newer than the tables
     proc = snakemake(work, f"{RESULTS}/taps.parquet", check=False)
     assert proc.returncode != 0
-    logs = "".join(p.read_text() for p in (work / RESULTS / "logs/parse").rglob("seg1.log"))
-    assert "settled.dump" in logs and "error" in logs
+    log = (work / RESULTS / "logs/tables.log").read_text()
+    assert "seg1/taps.parquet: not a readable parquet table" in log, log
     assert (work / RESULTS / "taps.parquet").read_bytes() == taps_before
+
+
+def planned_segments(workdir: Path, config: Path) -> list[str]:
+    """The (scene, kind, instance, segment) of every simulate job a dry run plans."""
+    proc = snakemake(workdir, "-n", config=config)
+    jobs, current = [], None
+    for line in proc.stdout.splitlines():
+        line = line.strip()
+        if line.startswith("rule "):
+            current = line.removeprefix("rule ").rstrip(":")
+        elif line.startswith("wildcards:") and current == "simulate_segment":
+            jobs.append(line.removeprefix("wildcards:").strip())
+    return jobs
+
+
+def test_a_configfile_study_is_that_file_plus_the_defaults(tmp_path):
+    """The default config with its `steady` section removed plans no steady chain: keys a
+    --configfile omits come from the schema's defaults, never from config.yaml."""
+    text = (REPO / "config.yaml").read_text()
+    config = tmp_path / "no_steady.yaml"
+    config.write_text(text[: text.index("\nsteady:")] + "\n")
+    jobs = planned_segments(tmp_path, config)
+    study = cfg.load(config)
+    assert study["steady"]["widths"] == []
+    assert len(jobs) == len(layout.segment_tables(study, Path("results") / "default"))
+    assert len(jobs) == len(study["scenes"]) and not any("steady-G" in j for j in jobs), jobs
+
+
+def test_editing_a_scene_reruns_only_that_scenes_segments(smoke_run, tmp_path):
+    """Under the same run name, a changed scene parameter re-runs that scene's segments (its
+    share of the config is their input); the other scene's finished segments stay."""
+    work = tmp_path / "w"
+    shutil.copytree(smoke_run, work, symlinks=True)
+    assert planned_segments(work, SMOKE) == []  # a finished run plans nothing
+    edited = tmp_path / "smoke_edited.yaml"
+    edited.write_text(
+        SMOKE.read_text().replace("- {H: 1.846, mu: 1.0e-5}", "- {H: 1.846, mu: 1.0e-5, N: 23}")
+    )
+    assert edited.read_text() != SMOKE.read_text()
+    jobs = planned_segments(work, edited)
+    assert jobs and all("scene=H1.846_N23_mu1e-05" in j for j in jobs), jobs
+    edited.write_text(
+        SMOKE.read_text().replace(
+            "- {H: 1.846, mu: 1.0e-5}", "- {H: 1.846, mu: 1.0e-5, restitution: 0.06}"
+        )
+    )
+    jobs = planned_segments(work, edited)
+    frictionless = [j for j in jobs if "scene=H1.846_N24_mu1e-05" in j]
+    assert jobs and frictionless == jobs, jobs
+    # both of its chains (ramp: 2 segments, steady: 1), from their first segment on
+    assert len(jobs) == 3, jobs
 
 
 def test_figures_from_stored_tables_start_no_engine(smoke_run, tmp_path):

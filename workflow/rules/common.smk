@@ -1,76 +1,66 @@
 # Validate the config once (one-line errors naming the field), then derive every target list.
 import copy
+import shlex
+import sys
 from pathlib import Path
 
-import yaml
 from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
-from tapcolumn import config as tc_config
-from tapcolumn import protocol as tc_protocol
+try:
+    from tapcolumn import config as tc_config
+    from tapcolumn import engines as tc_engines
+    from tapcolumn import layout as tc_layout
+    from tapcolumn import protocol as tc_protocol
+except ImportError as exc:
+    raise WorkflowError(
+        f"this Snakemake's Python ({sys.executable}) cannot import tapcolumn ({exc}): "
+        "run `make venv` and start the workflow as .venv/bin/snakemake (or `make run`)"
+    ) from None
 
 
-# run on the submit host: cost independent of the study (tables and table figures load every tap)
+# run on the submit host: cheap, or independent of the study's size
 localrules:
     all,
     figures,
     fig2_analytic,
+    study_config,
+    scene_config,
 
 
 # `from_tables: true` (command line only) rebuilds figures from stored tables: no engine rule
 FROM_TABLES = bool(config.pop("from_tables", False))
 try:
     STUDY = tc_config.validate(copy.deepcopy(config), source="config")
+    SNAPSHOT_CONFIG = tc_config.snapshot(config, source="config")
 except tc_config.ConfigError as exc:
     raise WorkflowError(str(exc)) from None
 validate(config, schema="../schemas/config.schema.yaml")
 
+# the project's command with this Snakemake's own Python: no reliance on PATH
+TAPCOLUMN = f"{shlex.quote(sys.executable)} -m tapcolumn"
+
 RUN = STUDY["run"]
-RESULTS = f"results/{RUN}"
-SNAPSHOT = f"{RESULTS}/config.yaml"
-
-
-def write_snapshot(path: str, cfg: dict) -> None:
-    """The study's config as jobs read it; rewritten only when it changes (keeps mtimes)."""
-    text = yaml.safe_dump(cfg, sort_keys=True)
-    target = Path(path)
-    if not target.exists() or target.read_text() != text:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        target.write_text(text)
-
-
-write_snapshot(SNAPSHOT, config)
-
+ROOT = tc_layout.run_dir(RUN)
+RESULTS = str(ROOT)
+SNAPSHOT = str(tc_layout.run_config(ROOT))
+SCENE_SNAPSHOT = str(tc_layout.scene_config(ROOT, "{scene}"))
+SEGMENT_DIR = str(
+    tc_layout.segment_dir(ROOT, "{scene}", "{kind}", "{instance}", "{segment}")
+)
+SEGMENT_TAPS = f"{SEGMENT_DIR}/{tc_layout.SEGMENT_TAPS}"
+ENGINE_LOG = tc_engines.spec(STUDY["engine"]).log_name
 SCENES = {s["name"]: s for s in STUDY["scenes"]}
-CHAIN_DIR = f"{RESULTS}/chains/{{scene}}/{{kind}}/i{{instance}}"
-SEGMENT_DIR = f"{CHAIN_DIR}/seg{{segment}}"
-# outputs.settled_dumps: false deletes each segment's dump once its rows are parsed
-SETTLED_DUMP = f"{SEGMENT_DIR}/settled.dump"
-if not STUDY["outputs"]["settled_dumps"]:
-    SETTLED_DUMP = temp(SETTLED_DUMP)
+CHAINS = list(tc_layout.chains(STUDY))
 
 
-def chains():
-    """(scene, kind, instance, n_segments) of every chain of the study."""
-    out = []
-    for name, scene in SCENES.items():
-        for kind in tc_protocol.chain_kinds(STUDY, scene):
-            n = tc_protocol.n_segments(kind, STUDY)
-            for instance in range(STUDY["protocol"]["instances"]):
-                out.append((name, kind, instance, n))
-    return out
-
-
-def all_rows():
-    return [
-        f"{RESULTS}/chains/{scene}/{kind}/i{instance}/seg{seg}/rows.parquet"
-        for scene, kind, instance, n in chains()
-        for seg in range(n)
-    ]
+def scene_snapshot_text(wildcards) -> str:
+    """One scene's share of the study: its segments re-run when (and only when) it changes."""
+    return tc_config.dump(tc_config.scene_share(SNAPSHOT_CONFIG, wildcards.scene))
 
 
 def total_taps() -> int:
-    return sum(len(tc_protocol.schedule(kind, STUDY)) for _, kind, _, _ in chains())
+    return sum(len(tc_protocol.schedule(c.kind, STUDY)) for c in CHAINS)
 
 
 # the assembled tables hold every tap (list columns included): ~2.3 GB per million taps measured
@@ -81,8 +71,10 @@ def previous_restart(wildcards):
     seg = int(wildcards.segment)
     if seg == 0:
         return []
-    chain = f"{RESULTS}/chains/{wildcards.scene}/{wildcards.kind}/i{wildcards.instance}"
-    return f"{chain}/seg{seg - 1}/final.restart"
+    chain = tc_layout.chain_dir(
+        ROOT, wildcards.scene, wildcards.kind, wildcards.instance
+    )
+    return str(chain / f"seg{seg - 1}" / "final.restart")
 
 
 FIGURES = [
@@ -94,6 +86,8 @@ FIGURES = [
 ]
 if STUDY["steady"]["widths"]:
     FIGURES += ["fig5_histograms", "flat_measure"]
+# tables a figure writes beside its png and pdf (analysis.figures)
+FIGURE_TABLES = {"fig5_histograms": [".csv"], "flat_measure": [".csv"]}
 
 
 def figure_options(figure: str) -> str:
@@ -109,17 +103,18 @@ def figure_options(figure: str) -> str:
 # the animation: one tap at MOVIE_GAMMA of the first scene, from its first ramp segment's restart
 MOVIE_GAMMA = 5.0
 MOVIE_SCENE = STUDY["scenes"][0]["name"]
-MOVIE_RESTART = (
-    f"{RESULTS}/chains/{MOVIE_SCENE}/{tc_protocol.RAMP}/i0/seg0/final.restart"
+MOVIE_RESTART = str(
+    tc_layout.segment_dir(ROOT, MOVIE_SCENE, tc_protocol.RAMP, 0, 0) / "final.restart"
 )
 MOVIE_DIR = f"{RESULTS}/movie"
 # engine-made, so absent when rebuilding from tables; cheap (~10 s at the fast preset): default
 MOVIE = [f"{RESULTS}/figures/tap_movie.gif", f"{MOVIE_DIR}/tap_movie_frames.png"]
 # the config and the steps table as report entries
 REPORT_TABLES = [f"{RESULTS}/report/config.yaml", f"{RESULTS}/report/steps.csv"]
+TABLES = {name: str(tc_layout.table(ROOT, name)) for name in tc_layout.TABLES}
 
 ALL_TARGETS = (
-    [f"{RESULTS}/taps.parquet", f"{RESULTS}/steps.parquet"]
+    [TABLES["taps"], TABLES["steps"]]
     + [f"{RESULTS}/figures/{name}.png" for name in FIGURES]
     + REPORT_TABLES
     + ([] if FROM_TABLES else MOVIE)

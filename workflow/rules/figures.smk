@@ -12,9 +12,10 @@ rule fig2_analytic:
     log:
         f"{RESULTS}/logs/figures/fig2_analytic.log",
     params:
+        tapcolumn=TAPCOLUMN,
         stem=lambda wc, output: output.png.removesuffix(".png"),
     shell:
-        "tapcolumn figure fig2_analytic --out {params.stem} 2> {log}"
+        "{params.tapcolumn} figure fig2_analytic --out {params.stem} 2> {log}"
 
 
 # One rule per table figure: a report caption cannot contain wildcards, so the figures that
@@ -28,14 +29,14 @@ TABLE_FIGURES = [
     "flat_measure",
 ]
 
-for _figure in TABLE_FIGURES:
+for _figure in [f for f in TABLE_FIGURES if f in FIGURES]:
 
     rule:
         name:
             f"table_figure_{_figure}"
         input:
-            taps=f"{RESULTS}/taps.parquet",
-            steps=f"{RESULTS}/steps.parquet",
+            taps=TABLES["taps"],
+            steps=TABLES["steps"],
         output:
             png=report(
                 f"{RESULTS}/figures/{_figure}.png",
@@ -43,17 +44,22 @@ for _figure in TABLE_FIGURES:
                 category="Figures",
             ),
             pdf=f"{RESULTS}/figures/{_figure}.pdf",
+            tables=[
+                f"{RESULTS}/figures/{_figure}{suffix}"
+                for suffix in FIGURE_TABLES.get(_figure, [])
+            ],
         log:
             f"{RESULTS}/logs/figures/{_figure}.log",
         resources:
             mem_mb=TABLE_MEM_MB,
             runtime=30,
         params:
+            tapcolumn=TAPCOLUMN,
             figure=_figure,
             options=figure_options(_figure),
             stem=lambda wc, output: output.png.removesuffix(".png"),
         shell:
-            "tapcolumn figure {params.figure} --taps {input.taps} --steps {input.steps}"
+            "{params.tapcolumn} figure {params.figure} --taps {input.taps} --steps {input.steps}"
             " --out {params.stem} {params.options} 2> {log}"
 
 
@@ -66,7 +72,7 @@ rule figures:
 rule report_tables:
     input:
         config=SNAPSHOT,
-        steps=f"{RESULTS}/steps.parquet",
+        steps=TABLES["steps"],
     output:
         config=report(
             f"{RESULTS}/report/config.yaml",
@@ -78,6 +84,8 @@ rule report_tables:
             caption="../report/steps.rst",
             category="Tables",
         ),
+    log:
+        f"{RESULTS}/logs/report_tables.log",
     run:
         import shutil
         import pandas as pd
@@ -93,7 +101,7 @@ if not FROM_TABLES:
         input:
             dump=f"{MOVIE_DIR}/movie.dump",
             taps=f"{MOVIE_DIR}/taps.parquet",
-            engine_log=f"{MOVIE_DIR}/log.liggghts",
+            engine_log=f"{MOVIE_DIR}/{ENGINE_LOG}",
         output:
             gif=report(
                 f"{RESULTS}/figures/tap_movie.gif",
@@ -110,7 +118,8 @@ if not FROM_TABLES:
         log:
             f"{RESULTS}/logs/figures/tap_movie.log",
         params:
+            tapcolumn=TAPCOLUMN,
             stem=lambda wc, output: output.gif.removesuffix(".gif"),
         shell:
-            "tapcolumn figure tap_movie --taps {input.taps} --out {params.stem}"
+            "{params.tapcolumn} figure tap_movie --taps {input.taps} --out {params.stem}"
             " --option movie={input.dump} --option strip={output.strip} 2> {log}"

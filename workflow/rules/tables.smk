@@ -5,11 +5,12 @@ if not FROM_TABLES:
 
     rule tables:
         input:
-            rows=all_rows(),
+            config=SNAPSHOT,
+            segments=[str(p) for p in tc_layout.segment_tables(STUDY, ROOT)],
         output:
-            taps=f"{RESULTS}/taps.parquet",
-            steps=f"{RESULTS}/steps.parquet",
-            timings=f"{RESULTS}/timings.parquet",
+            taps=TABLES["taps"],
+            steps=TABLES["steps"],
+            timings=TABLES["timings"],
         log:
             f"{RESULTS}/logs/tables.log",
         threads: 1
@@ -17,8 +18,8 @@ if not FROM_TABLES:
             mem_mb=TABLE_MEM_MB,
             runtime=30,
         params:
-            config=SNAPSHOT,
-            results=RESULTS,
+            tapcolumn=TAPCOLUMN,
+            results=lambda wc, output: Path(output.taps).parent,
         shell:
-            "tapcolumn tables --config {params.config} --results {params.results}"
+            "{params.tapcolumn} tables --config {input.config} --results {params.results}"
             " --taps {output.taps} --steps {output.steps} --timings {output.timings} 2> {log}"

@@ -270,6 +270,10 @@ $defs:
         type: number
         exclusiveMinimum: 0
         default: 1.0
+      wall_mu:
+        description: Friction coefficient of the disks on the side walls and the base (default - the scene's mu). A knob for ablations such as frictionless walls with frictional disks; frictional scenes only.
+        type: number
+        minimum: 0
       gamma_jitter:
         description: Relative tap-to-tap jitter eps of the intensity, Gamma (1 + eps xi) with xi ~ N(0, 1); 0 disables it.
         type: number

@@ -13,7 +13,8 @@ default-resources:
   - mem_mb=1000              # per job (sbatch --mem)
   - cpus_per_task=1
   # - slurm_account=<your account>   # without it the plugin guesses one via sacct
-rerun-triggers: mtime
+# params: a scene's share of the config (rule scene_config) re-runs its segments when it changes
+rerun-triggers: [mtime, params]
 latency-wait: 60             # seconds to wait for outputs to appear on a shared file system
 retries: 0
 # The plugin's default is sacct, which needs slurmdbd accounting; without it (as on the
