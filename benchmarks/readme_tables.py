@@ -32,7 +32,7 @@ def replace_table(text: str, table: str) -> str:
 
 def main() -> int:
     builtin = cfg.load_schema()["properties"]["presets"]["default"]
-    readme = REPO / "README.md"
+    readme = REPO / "docs" / "accuracy.md"
     text = readme.read_text()
     summary = pd.read_csv(REPO / "benchmarks" / "accuracy_cost_summary.csv")
     text = replace_table(text, presets.preset_table(summary, builtin))

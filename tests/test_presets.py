@@ -33,7 +33,9 @@ def test_presets_are_ordered_by_accuracy_and_cost():
 
 def test_readme_preset_table_is_the_study_data():
     table = presets.preset_table(pd.read_csv(SUMMARY), builtin_presets())
-    assert table in (REPO / "README.md").read_text(), "regenerate the README's preset table"
+    assert table in (REPO / "docs" / "accuracy.md").read_text(), (
+        "regenerate the README's preset table"
+    )
 
 
 POURS = REPO / "benchmarks" / "paired_pours.csv"
@@ -41,7 +43,9 @@ POURS = REPO / "benchmarks" / "paired_pours.csv"
 
 def test_readme_pour_table_is_the_study_data():
     table = presets.pour_table(pd.read_csv(POURS), builtin_presets())
-    assert table in (REPO / "README.md").read_text(), "regenerate the README's pour-study table"
+    assert table in (REPO / "docs" / "accuracy.md").read_text(), (
+        "regenerate the README's pour-study table"
+    )
 
 
 def pour_rows(preset: str) -> pd.DataFrame:
