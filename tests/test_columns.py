@@ -50,8 +50,6 @@ def tables(tmp_path_factory) -> dict[str, Path]:
     chain = ["--config", str(config), "--scene", SCENE, "--kind", "ramp"]
     chain += ["--instance", "0", "--segment", "0"]
     assert cli.main(["segment", *chain, "--out", str(seg)]) == 0
-    rows = seg / "rows.parquet"
-    assert cli.main(["parse-segment", *chain, "--dir", str(seg), "--out", str(rows)]) == 0
     out = {name: results / f"{name}.parquet" for name in ("taps", "steps", "timings")}
     args = ["tables", "--config", str(config), "--results", str(results)]
     args += [x for name, path in out.items() for x in (f"--{name}", str(path))]
