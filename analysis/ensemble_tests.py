@@ -547,3 +547,34 @@ def ensemble_table(taps: pd.DataFrame, min_expected: float = MIN_EXPECTED) -> pd
             }
         )
     return pd.DataFrame(rows)
+
+
+def n_stacked_fractions(taps: pd.DataFrame) -> pd.DataFrame:
+    """Distribution of n_stacked per gamma_nominal, every scene and instance of ``taps`` pooled.
+
+    Columns: gamma_nominal, n_stacked, count, fraction (count / taps at that Gamma); sorted.
+    """
+    counts = taps.groupby(["gamma_nominal", "n_stacked"], sort=True).size().rename("count")
+    counts = counts.reset_index()
+    total = counts.groupby("gamma_nominal")["count"].transform("sum")
+    counts["fraction"] = counts["count"] / total
+    counts["count"] = counts["count"].astype(np.int64)
+    return counts
+
+
+def stacked_profiles(taps: pd.DataFrame) -> pd.DataFrame:
+    """``stacked_profile`` of the on-model gap codes at each gamma_nominal of ``taps``.
+
+    Columns: gamma_nominal, position, observed, expected; a Gamma without stable on-model codes
+    has no rows.  The codes must all be of one length (one N).
+    """
+    parts = []
+    on_model = taps[taps["on_model"].astype(bool)]
+    for gamma, grp in on_model.groupby("gamma_nominal", sort=True):
+        prof = stacked_profile(grp["gap_code"].tolist())
+        if len(prof):
+            parts.append(prof.assign(gamma_nominal=gamma))
+    columns = ["gamma_nominal", "position", "observed", "expected"]
+    if not parts:
+        return pd.DataFrame(columns=columns)
+    return pd.concat(parts, ignore_index=True)[columns]

@@ -4,18 +4,24 @@ Each curve (one scene, optionally one ramp direction) is scaled with its own ext
 ``phi' = (phi - min phi) / (max phi - min phi)`` (the paper's "phi' = (phi - phi_min)/phi_max" is
 a typo: its curves run from 0 to 1), and ``Gamma' = Gamma / Gamma_min`` with Gamma_min the tap
 intensity (sqrt(sigma g)) of the curve's phi minimum, located by ``locate_minimum``.
+``scaled_ramp_curves`` goes from the steps table to the scaled curves of one ramp direction.
 """
 
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike
 
+from analysis.steps import ramp_curves
+
 WINDOW = 5
 """Points around the lowest mean phi fitted by the parabola of ``locate_minimum``."""
+
+Direction = Literal["down", "up", "all"]
 
 _CURVE_IDS = ("run", "scene", "H", "N", "mu", "frictional", "direction")
 
@@ -69,3 +75,21 @@ def scale_curves(curves: pd.DataFrame, window: int = WINDOW) -> pd.DataFrame:
     if not parts:
         return curves.assign(gamma_min=[], gamma_scaled=[], phi_scaled=[])
     return pd.concat(parts, ignore_index=True)
+
+
+def scaled_ramp_curves(
+    steps: pd.DataFrame, direction: Direction = "down", window: int = WINDOW
+) -> pd.DataFrame:
+    """``scale_curves`` of the ``ramp_curves`` of one ramp direction of the steps table.
+
+    ``direction``: 'down' or 'up' (the mean phi(Gamma) of that direction over cycles and
+    instances), or 'all' (both directions pooled into one curve per scene).
+    """
+    if direction == "all":
+        curves = ramp_curves(steps, split_directions=False)
+    elif direction in ("down", "up"):
+        curves = ramp_curves(steps)
+        curves = curves[curves["direction"] == direction]
+    else:
+        raise ValueError(f"direction={direction!r}: expected 'down', 'up' or 'all'")
+    return scale_curves(curves, window)

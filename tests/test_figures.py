@@ -1,4 +1,5 @@
-"""Every table figure draws non-empty PNG and PDF files from a small synthetic table."""
+"""Every table figure draws non-empty PNG and PDF files, and only its declared files, from a small
+synthetic table."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import pytest
 import synthetic as syn
 
 from analysis import steps as step_stats
+from analysis.figures import declared_outputs
 from tapcolumn.cli import main
 
 FIGURES = ("fig3_phi_gamma", "fig4_scaled", "fig5_histograms", "fig6_fluctuations", "flat_measure")
@@ -30,14 +32,18 @@ def test_synthetic_table_covers_the_design(tables: dict[str, pd.DataFrame]) -> N
 
 
 @pytest.mark.parametrize("name", FIGURES)
-def test_figure_writes_png_and_pdf(
+def test_figure_writes_png_pdf_and_only_its_declared_files(
     name: str, tables: dict[str, pd.DataFrame], tmp_path: Path
 ) -> None:
     module = importlib.import_module(f"analysis.figures.{name}")
     written = module.draw(**tables, out=tmp_path / name)
-    assert [p.suffix for p in written] == [".png", ".pdf"]
-    for path in written:
-        assert path.exists() and path.stat().st_size > 1000
+    assert written[:2] == [tmp_path / f"{name}.png", tmp_path / f"{name}.pdf"]
+    assert written == declared_outputs(name, tmp_path / name)
+    assert sorted(tmp_path.iterdir()) == sorted(written)  # nothing undeclared beside them
+    for path in written[:2]:
+        assert path.stat().st_size > 1000
+    for path in written[2:]:  # the tables beside: a header and rows
+        assert len(pd.read_csv(path)) > 0
     assert written[0].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert written[1].read_bytes()[:5] == b"%PDF-"
 
@@ -45,7 +51,7 @@ def test_figure_writes_png_and_pdf(
 def test_fig5_writes_its_fit_table(tables: dict[str, pd.DataFrame], tmp_path: Path) -> None:
     from analysis.figures import fig5_histograms
 
-    fig5_histograms.draw(taps=tables["taps"], out=tmp_path / "fig5", H="1.846", transient="0")
+    fig5_histograms.draw(taps=tables["taps"], out=tmp_path / "fig5", H=1.846, transient=0)
     fits = pd.read_csv(tmp_path / "fig5.csv")
     assert {"scene", "gamma", "lam_chi", "lam_chi_err", "n", "p"} <= set(fits.columns)
     assert len(fits) == len(syn.STEADY_GAMMAS)
@@ -58,9 +64,7 @@ def test_flat_measure_writes_its_p_value_table(
 ) -> None:
     from analysis.figures import flat_measure
 
-    flat_measure.draw(
-        taps=tables["taps"], out=tmp_path / "flat", protocol="ramp", taps_averaged="4"
-    )
+    flat_measure.draw(taps=tables["taps"], out=tmp_path / "flat", protocol="ramp", taps_averaged=4)
     table = pd.read_csv(tmp_path / "flat.csv")
     assert {"position_p", "pair_p", "flat_p", "gof_p", "on_model_fraction"} <= set(table.columns)
     assert set(table["H"]) == {1.48, 1.846}

@@ -19,7 +19,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Rectangle
 from PIL import Image
 
-from analysis import dumps, geometry
+from analysis import dumps, geometry, selection, tap_timeline
 from analysis.figures import fig1_columns, tap_movie
 from tapcolumn import config as cfg
 from tapcolumn import scene
@@ -102,8 +102,9 @@ def test_fig1_picks_lowest_and_highest_phi_of_each_width_and_colours_their_gaps(
     narrow_hi = column_row(1.28, "zzzzz", tap=5)
     odd = column_row(1.28, "zzzzz", tap=6) | {"gap_code": "zzxzz", "phi": 0.6}
     taps = pd.DataFrame([loose, dense, middle, narrow_lo, narrow_hi, odd])
-    chosen = fig1_columns.pick_columns(taps)
+    chosen = selection.extreme_columns(taps)
     assert chosen["tap"].tolist() == [6, 5, 1, 2]  # by width, then low and high phi
+    assert chosen["which"].tolist() == ["low", "high", "low", "high"]
     fig = fig1_columns.columns_figure(taps)
     axes = [ax for ax in fig.axes if artists(ax, Circle, "disk")]
     assert len(axes) == 4
@@ -180,4 +181,4 @@ def test_movie_tap_dumps_every_disk_every_movie_every_steps(tmp_path: Path) -> N
     )
     assert [p.suffix for p in written] == [".gif", ".png"]
     with Image.open(written[0]) as gif:
-        assert gif.n_frames == len(tap_movie._subsample(expected, tap_movie.MAX_FRAMES))
+        assert gif.n_frames == len(tap_timeline.subsample(expected, tap_movie.MAX_FRAMES))

@@ -8,7 +8,8 @@ volume, the band H x (y_{i+1} - y_i), as in the paper's Fig. 1: dark for a zigza
 across the channel), light for a stacked gap (branch vector along a wall), orange for a gap that is
 neither; the branch vector itself is drawn between the two centres.  The class is the table's
 ``gap_code`` (classified on the overlap-free geometry, see ``analysis.geometry.rigid_gaps``).
-Each column is labelled with H, mu, Gamma, phi and its number M of stacked gaps.
+Each column is labelled with H, mu, Gamma, phi and its number M of stacked gaps.  The columns
+are chosen by ``analysis.selection.extreme_columns``.
 
 ``columns_figure`` builds the figure (its artists carry gids: ``disk``, ``gap-<z|s|x>`` for the
 shaded bands and ``branch-<z|s|x>`` for the branch vectors); ``draw`` saves it.
@@ -31,6 +32,7 @@ from matplotlib.patches import Circle, Patch, Rectangle  # noqa: E402
 
 from analysis import geometry  # noqa: E402
 from analysis.figures.style import save
+from analysis.selection import extreme_columns
 
 # shading of a gap's local volume, and its branch vector, by class
 GAP_STYLE = {
@@ -51,17 +53,9 @@ GAP_STYLE = {
 MARGIN = 0.35  # sigma of channel shown outside each wall
 WALL = 0.22  # drawn wall thickness (sigma)
 INCH_PER_SIGMA = 0.26
-
-
-def pick_columns(taps: pd.DataFrame) -> pd.DataFrame:
-    """Lowest- and highest-phi tap of every width (one row if they coincide), with a ``which``."""
-    rows = []
-    for _, at_h in taps.groupby("H", sort=True):
-        lo, hi = at_h["phi"].idxmin(), at_h["phi"].idxmax()
-        rows.append(at_h.loc[[lo]].assign(which="low $\\phi$"))
-        if hi != lo:
-            rows.append(at_h.loc[[hi]].assign(which="high $\\phi$"))
-    return pd.concat(rows, ignore_index=True)
+WHICH_LABEL = {"low": "low $\\phi$", "high": "high $\\phi$"}
+OUTPUTS: tuple[str, ...] = (".png", ".pdf")
+"""Every file ``draw`` writes: the stem ``out`` with these suffixes."""
 
 
 def _fmt_mu(mu: float) -> str:
@@ -76,7 +70,7 @@ def _fmt_mu(mu: float) -> str:
 def _label(row: pd.Series) -> str:
     return "\n".join(
         [
-            row["which"],
+            WHICH_LABEL[row["which"]],
             f"$H = {row['H']:g}$",
             rf"$\mu$ = {_fmt_mu(float(row['mu']))}",
             rf"$\Gamma = {row['gamma']:.3g}$",
@@ -155,7 +149,7 @@ def columns_figure(taps: pd.DataFrame) -> plt.Figure:
     """The figure: a low-phi and a high-phi settled column of every width, side by side."""
     if taps is None or taps.empty:
         raise ValueError("fig1_columns needs a non-empty taps table (--taps)")
-    chosen = pick_columns(taps)
+    chosen = extreme_columns(taps)
     top = max(float(np.max(h)) for h in chosen["heights"]) + 0.5 + MARGIN
     widths = [float(H) + 2 * MARGIN for H in chosen["H"]]
     fig_w = max(3.0, INCH_PER_SIGMA * sum(widths) * 1.35 + 0.6)
@@ -183,11 +177,7 @@ def columns_figure(taps: pd.DataFrame) -> plt.Figure:
 
 
 def draw(
-    steps: pd.DataFrame | None = None,
-    taps: pd.DataFrame | None = None,
-    *,
-    out: Path,
-    **options: object,
+    steps: pd.DataFrame | None = None, taps: pd.DataFrame | None = None, *, out: Path
 ) -> list[Path]:
     """Draw Fig. 1 from the taps table; write out.png and out.pdf and return their paths."""
     return save(columns_figure(taps), Path(out))

@@ -28,6 +28,8 @@ LIMIT_LINES = (
     ("phi_smax", "green", r"$\phi_{S_{max}}$"),
 )
 GAMMA_LABEL = r"$\Gamma$ ($\sqrt{\sigma g}$)"
+OUTPUTS: tuple[str, ...] = (".png", ".pdf")
+"""Every file ``draw`` writes: the stem ``out`` with these suffixes."""
 
 
 def _legend_rank(label: str) -> tuple[int, str]:
@@ -39,11 +41,7 @@ def _legend_rank(label: str) -> tuple[int, str]:
 
 
 def draw(
-    steps: pd.DataFrame | None = None,
-    taps: pd.DataFrame | None = None,
-    *,
-    out: Path,
-    **options: object,
+    steps: pd.DataFrame | None = None, taps: pd.DataFrame | None = None, *, out: Path
 ) -> list[Path]:
     """Draw Fig. 3 from the steps table; write out.png and out.pdf and return their paths."""
     if steps is None or steps.empty:

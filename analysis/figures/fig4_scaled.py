@@ -6,7 +6,8 @@ ramps, on request), scaled with its own extremes, phi' = (phi - min phi)/(max ph
 Gamma' = Gamma/Gamma_min, where Gamma_min is the Gamma of the curve's phi minimum located by a
 least-squares parabola through the 5 points (in Gamma order) around the lowest mean phi, falling
 back to the Gamma of the lowest mean phi when the parabola opens downward or its vertex leaves
-those points (``analysis.scaling.locate_minimum``).  Widths black, red, blue, green in increasing
+those points (``analysis.scaling.locate_minimum``; the plotted table is
+``analysis.scaling.scaled_ramp_curves``).  Widths black, red, blue, green in increasing
 H; frictional filled, frictionless open symbols.
 """
 
@@ -23,25 +24,12 @@ import pandas as pd  # noqa: E402
 from matplotlib.ticker import FixedLocator, FormatStrFormatter, NullFormatter  # noqa: E402
 
 from analysis.figures.style import save
-from analysis.scaling import WINDOW, scale_curves  # noqa: E402
-from analysis.steps import ramp_curves  # noqa: E402
+from analysis.scaling import WINDOW, Direction, scaled_ramp_curves  # noqa: E402
 
 COLOURS = ("black", "red", "blue", "green")  # the paper's order of widths
 MARKERS = ("o", "s", "^", "D")
-
-
-def scaled_table(
-    steps: pd.DataFrame, direction: str = "down", window: int = WINDOW
-) -> pd.DataFrame:
-    """The plotted numbers: ramp_curves of ``direction`` ('down', 'up' or 'all') + scaling."""
-    if direction == "all":
-        curves = ramp_curves(steps, split_directions=False)
-    elif direction in ("down", "up"):
-        curves = ramp_curves(steps)
-        curves = curves[curves["direction"] == direction]
-    else:
-        raise ValueError(f"direction={direction!r}: expected 'down', 'up' or 'all'")
-    return scale_curves(curves, window)
+OUTPUTS: tuple[str, ...] = (".png", ".pdf")
+"""Every file ``draw`` writes: the stem ``out`` with these suffixes."""
 
 
 def draw(
@@ -49,15 +37,18 @@ def draw(
     taps: pd.DataFrame | None = None,
     *,
     out: Path,
-    direction: str = "down",
-    window: int | str = WINDOW,
-    **options: object,
+    direction: Direction = "down",
+    window: int = WINDOW,
 ) -> list[Path]:
-    """Draw Fig. 4 from the steps table; write out.png and out.pdf and return their paths."""
+    """Draw Fig. 4 from the steps table; write out.png and out.pdf and return their paths.
+
+    ``direction``: the ramps drawn ('down', 'up', or 'all' for both pooled); ``window``: points
+    of the parabola that locates each curve's minimum.
+    """
     if steps is None or steps.empty:
         raise ValueError("fig4_scaled needs a non-empty steps table (--steps)")
     out = Path(out)
-    table = scaled_table(steps, str(direction), int(window))
+    table = scaled_ramp_curves(steps, direction, window)
     widths = sorted(table["H"].unique())
     with plt.rc_context({"font.size": 11, "legend.fontsize": 8.5}):
         fig, ax = plt.subplots(figsize=(7.2, 4.4), layout="constrained")

@@ -4,12 +4,13 @@ Reads the taps table (protocol 'steady'; the first ``transient`` taps of every c
 ``analysis.steps.steady_taps``; instances pooled).  Frictional (black) and frictionless (red) taps
 as normalised histograms over V (fraction of taps per bin; bins a quarter of the lattice spacing
 V_{M+1} - V_M wide and centred on the allowed volumes, so a frictionless bar is the frequency of
-its state M).  Blue line: exact finite-N canonical probabilities Omega_M exp(-V_M/lam_chi)/Z at the
-maximum-likelihood lam_chi of the frictionless taps (value and standard error in the legend).
-Blue squares on the axis: the allowed volumes V_M of the model.
+its state M; ``analysis.volume_histograms``).  Blue line: exact finite-N canonical probabilities
+Omega_M exp(-V_M/lam_chi)/Z at the maximum-likelihood lam_chi of the frictionless taps (value and
+standard error in the legend; ``analysis.canonical_fits``).  Blue squares on the axis: the allowed
+volumes V_M of the model.
 
-``fit_table`` gives the fits of every (frictionless scene, Gamma) with a G-test p-value
-(``analysis.ensemble_tests.canonical_gof``); ``draw`` writes it to out.csv.
+``draw`` also writes ``analysis.canonical_fits.fit_table`` of all the steady taps (every
+frictionless scene and Gamma, with a G-test p-value) to out.csv.
 """
 
 from __future__ import annotations
@@ -26,55 +27,14 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from analysis import bowles_ashwin as ba  # noqa: E402
-from analysis import ensemble_tests as et  # noqa: E402
-from analysis.figures.style import save
+from analysis import canonical_fits, volume_histograms  # noqa: E402
+from analysis.figures.style import save  # noqa: E402
+from analysis.selection import nearest_width  # noqa: E402
 from analysis.steps import steady_taps  # noqa: E402
 
 DEFAULT_H = 1.846
-BINS_PER_STATE = 4
-FIT_KEYS = ["run", "scene", "H", "N", "mu", "gamma_nominal"]
-
-
-def _transient(value: object) -> int | None:
-    return None if value is None or value == "None" else int(value)  # type: ignore[arg-type]
-
-
-def fit_table(taps: pd.DataFrame, transient: int | None = None) -> pd.DataFrame:
-    """Canonical fits of the frictionless steady taps, one row per (scene, Gamma).
-
-    Columns: run, scene, H, N, mu, gamma (nominal), lam_chi and lam_chi_err (sigma^2), n, G, dof
-    and p (G-test of the M histogram against the fitted canonical pmf).
-    """
-    steady = steady_taps(taps, transient)
-    steady = steady[~steady["frictional"].astype(bool)]
-    rows = []
-    for key, grp in steady.groupby(FIT_KEYS, sort=True):
-        gof = et.canonical_gof(grp["V"].to_numpy(float), int(key[3]), float(key[2]))
-        rows.append(
-            {
-                **dict(zip(FIT_KEYS, key, strict=True)),
-                "lam_chi": gof["lam_chi"],
-                "lam_chi_err": gof["lam_chi_err"],
-                "n": int(gof["n"]),
-                "G": gof["G"],
-                "dof": int(gof["dof"]),
-                "p": gof["p"],
-            }
-        )
-    table = pd.DataFrame(
-        rows, columns=[*FIT_KEYS, "lam_chi", "lam_chi_err", "n", "G", "dof", "p"]
-    ).rename(columns={"gamma_nominal": "gamma"})
-    return table
-
-
-def _pick_width(steady: pd.DataFrame, H: float) -> float:
-    widths = np.sort(steady["H"].unique())
-    if widths.size == 0:
-        raise ValueError("fig5_histograms: the taps table has no steady-state rows")
-    near = widths[np.argmin(np.abs(widths - H))]
-    if abs(near - H) > 1e-6:
-        raise ValueError(f"fig5_histograms: no steady taps at H={H:g} (have {widths.tolist()})")
-    return float(near)
+OUTPUTS: tuple[str, ...] = (".png", ".pdf", ".csv")
+"""Every file ``draw`` writes: the stem ``out`` with these suffixes."""
 
 
 def _fmt_lam(lam: float, err: float) -> str:
@@ -88,33 +48,27 @@ def draw(
     taps: pd.DataFrame | None = None,
     *,
     out: Path,
-    H: float | str = DEFAULT_H,
-    transient: int | str | None = None,
-    **options: object,
+    H: float = DEFAULT_H,
+    transient: int | None = None,
 ) -> list[Path]:
-    """Draw Fig. 5 from the taps table; write out.png, out.pdf and out.csv (``fit_table``).
+    """Draw Fig. 5 from the taps table; write out.png, out.pdf and out.csv (the fit table).
 
-    Returns the paths of the figure files.  ``transient``: steady taps dropped per chain (None:
-    ``analysis.steps.steady_taps``'s default).
+    Returns the paths written.  ``H``: the width shown (sigma; a steady width within 1e-6);
+    ``transient``: steady taps dropped per chain (None: ``analysis.steps.steady_taps``'s default).
     """
     if taps is None or taps.empty:
         raise ValueError("fig5_histograms needs a non-empty taps table (--taps)")
     out = Path(out)
-    transient = _transient(transient)
     steady = steady_taps(taps, transient)
-    H = _pick_width(steady, float(H))
+    if steady.empty:
+        raise ValueError("fig5_histograms: the taps table has no steady-state rows")
+    H = nearest_width(steady["H"], H, tol=1e-6)
     steady = steady[np.isclose(steady["H"], H)]
-    fits = fit_table(steady, transient=0)
+    pmfs = canonical_fits.fitted_pmfs(canonical_fits.fit_table(steady, transient=0))
     N = int(steady["N"].iloc[0])
-    states = ba.allowed_states(N, H)
-    v_states = states["V"].to_numpy(float)
-    spacing = float(v_states[1] - v_states[0]) if len(v_states) > 1 else 1.0
-    width = spacing / BINS_PER_STATE
-    lo = min(v_states[0], steady["V"].min()) - spacing / 2
-    hi = max(v_states[-1], steady["V"].max()) + spacing / 2
-    # edges half a bin either side of every allowed volume (lattice points at bin centres)
-    k_lo = math.floor((lo - v_states[0]) / width) - 0.5
-    edges = v_states[0] + width * np.arange(k_lo, (hi - v_states[0]) / width + 1.0)
+    v_states = ba.allowed_states(N, H)["V"].to_numpy(float)
+    edges = volume_histograms.lattice_edges(v_states, steady["V"])
+    hist = volume_histograms.histogram_table(steady, edges)
     gammas = sorted(steady["gamma_nominal"].unique())
     ncols = len(gammas)
     with plt.rc_context({"font.size": 11, "legend.fontsize": 8.5}):
@@ -128,14 +82,12 @@ def draw(
         )
         top = 0.0
         for k, (ax, g) in enumerate(zip(axes.flat, gammas, strict=True)):
-            at_g = steady[steady["gamma_nominal"] == g]
+            at_g = hist[hist["gamma_nominal"] == g]
             # frictionless filled underneath, frictional outlined on top: both stay visible
             styles = ((False, "red", "frictionless", True), (True, "black", "frictional", False))
             for frictional, colour, name, fill in styles:
-                v = at_g.loc[at_g["frictional"].astype(bool) == frictional, "V"].to_numpy(float)
-                if v.size:
-                    counts, _ = np.histogram(v, bins=edges)
-                    frac = counts / v.size
+                frac = at_g.loc[at_g["frictional"] == frictional, "fraction"].to_numpy(float)
+                if frac.size:
                     top = max(top, float(frac.max()))
                     ax.stairs(
                         frac,
@@ -148,12 +100,12 @@ def draw(
                     )
                     if fill:
                         ax.stairs(frac, edges, color=colour, lw=0.8)
-            fit = fits[np.isclose(fits["gamma"], g)]
-            if len(fit) and np.isfinite(fit["lam_chi"].iloc[0]) and fit["lam_chi"].iloc[0] != 0:
+            fit = pmfs[np.isclose(pmfs["gamma"], g)]
+            fit = fit[fit["scene"] == fit["scene"].iloc[0]] if len(fit) else fit  # one scene
+            if len(fit):
                 lam, err = float(fit["lam_chi"].iloc[0]), float(fit["lam_chi_err"].iloc[0])
-                pmf = ba.canonical_pmf(N, H, lam)
-                top = max(top, float(pmf.max()))
-                line = ax.plot(v_states, pmf, color="blue", lw=1.2, marker=".", ms=4)[0]
+                top = max(top, float(fit["p"].max()))
+                line = ax.plot(fit["V"], fit["p"], color="blue", lw=1.2, marker=".", ms=4)[0]
                 ax.legend(
                     [line], [f"canonical, {_fmt_lam(lam, err)}"], loc="upper right", frameon=False
                 )
@@ -179,5 +131,6 @@ def draw(
         fig.legend(handles, labels, loc="outside lower center", ncols=len(labels), frameon=False)
         fig.suptitle(f"$H = {H:g}$, $N = {N}$", fontsize=11)
         written = save(fig, out)
-    fit_table(taps, transient).to_csv(out.with_suffix(".csv"), index=False)
-    return written
+    csv = out.with_suffix(".csv")
+    canonical_fits.fit_table(taps, transient).to_csv(csv, index=False)
+    return [*written, csv]

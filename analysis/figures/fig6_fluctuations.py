@@ -7,7 +7,8 @@ instances (none with one instance).  Frictional red, frictionless blue; down-ram
 up-ramps open.  Solid black line: the large-N model, sigma_V^2 = N * volume_variance_per_disk
 against phi_of_theta over the whole allowed range 0 < theta < 1/2 (paper eq. 3); dashed grey: the
 exact finite-N canonical variance against the canonical mean phi (both branches of lam_chi), which
-is what an N-disk column in the Edwards ensemble would show.  The arrow marks phi_Smax.
+is what an N-disk column in the Edwards ensemble would show (``analysis.model_curves``,
+``analysis.ensemble_tests.exact_fluctuation_curve``).  The arrow marks phi_Smax.
 """
 
 from __future__ import annotations
@@ -24,22 +25,14 @@ import pandas as pd  # noqa: E402
 
 from analysis import bowles_ashwin as ba  # noqa: E402
 from analysis.ensemble_tests import exact_fluctuation_curve  # noqa: E402
-from analysis.figures.style import save, width_panels
+from analysis.figures.style import save, width_panels  # noqa: E402
+from analysis.model_curves import large_n_fluctuation_curve  # noqa: E402
 from analysis.steps import fluctuations  # noqa: E402
 
 FRICTION_COLOURS = {True: "red", False: "blue"}
 EXACT_LABEL = "model, exact finite $N$"
-
-
-def _large_n_curve(N: int, H: float, num: int = 600) -> tuple[np.ndarray, np.ndarray]:
-    theta = np.linspace(1e-4, 0.5 - 1e-4, num)
-    return np.asarray(ba.phi_of_theta(theta, H)), N * np.asarray(
-        ba.volume_variance_per_disk(theta, H)
-    )
-
-
-def _flag(value: object) -> bool:
-    return str(value).lower() not in ("0", "false", "no", "off")
+OUTPUTS: tuple[str, ...] = (".png", ".pdf")
+"""Every file ``draw`` writes: the stem ``out`` with these suffixes."""
 
 
 def draw(
@@ -47,12 +40,11 @@ def draw(
     taps: pd.DataFrame | None = None,
     *,
     out: Path,
-    exact: bool | str = True,
-    **options: object,
+    exact: bool = True,
 ) -> list[Path]:
     """Draw Fig. 6 from the steps table; write out.png and out.pdf and return their paths.
 
-    ``exact=false`` leaves out the finite-N canonical curve.
+    ``exact=False`` leaves out the finite-N canonical curve.
     """
     if steps is None or steps.empty:
         raise ValueError("fig6_fluctuations needs a non-empty steps table (--steps)")
@@ -85,10 +77,12 @@ def draw(
             data_hi = float(np.nanmax(at_h["V_var"] + at_h["V_var_std"].fillna(0.0)))
             curve_hi = 0.0
             for N in sorted(at_h["N"].unique()):
-                phi, var = _large_n_curve(int(N), float(H))
-                curve_hi = max(curve_hi, float(var.max()))
-                ax.plot(phi, var, color="black", lw=1.2, label="model, large $N$")
-                if _flag(exact):
+                large = large_n_fluctuation_curve(int(N), float(H))
+                curve_hi = max(curve_hi, float(large["V_var"].max()))
+                ax.plot(
+                    large["phi"], large["V_var"], color="black", lw=1.2, label="model, large $N$"
+                )
+                if exact:
                     ex = exact_fluctuation_curve(int(N), float(H))
                     ax.plot(
                         ex["phi_mean"],

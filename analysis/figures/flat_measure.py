@@ -15,7 +15,8 @@ instances (and ramp directions and cycles) per (scene, Gamma).
     G-test of the canonical M histogram at the fitted lam_chi (``analysis.ensemble_tests``), with
     the 0.01 level.  p = 0 (e.g. an arrangement the model forbids) is drawn at the axis floor.
 
-``draw`` also writes the table behind (a) and (d) (``ensemble_tests.ensemble_table``) to out.csv.
+``draw`` also writes the table behind (a) and (d) (``ensemble_tests.ensemble_table``) to out.csv;
+(b) and (c) are ``ensemble_tests.n_stacked_fractions`` and ``stacked_profiles``.
 """
 
 from __future__ import annotations
@@ -31,8 +32,8 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from analysis import ensemble_tests as et  # noqa: E402
-from analysis.figures.style import save
-from analysis.steps import last_taps, steady_taps  # noqa: E402
+from analysis import selection  # noqa: E402
+from analysis.figures.style import save  # noqa: E402
 
 DEFAULT_H = 1.846
 COLOURS = ("black", "red", "blue", "green")  # the paper's order of widths
@@ -42,26 +43,8 @@ TESTS = (
     ("pair_p", "s", "'s?s' pairs"),
     ("gof_p", "^", "canonical G"),
 )
-
-
-def select_taps(
-    taps: pd.DataFrame,
-    protocol: str = "steady",
-    transient: int | None = None,
-    taps_averaged: int = 30,
-) -> pd.DataFrame:
-    """Frictionless settled taps the tests use (see the module docstring)."""
-    if protocol == "steady":
-        chosen = steady_taps(taps, transient)
-    elif protocol == "ramp":
-        chosen = last_taps(taps, taps_averaged)
-    else:
-        raise ValueError(f"protocol={protocol!r}: expected 'steady' or 'ramp'")
-    return chosen[~chosen["frictional"].astype(bool)]
-
-
-def _optional_int(value: object) -> int | None:
-    return None if value is None or value == "None" else int(value)  # type: ignore[arg-type]
+OUTPUTS: tuple[str, ...] = (".png", ".pdf", ".csv")
+"""Every file ``draw`` writes: the stem ``out`` with these suffixes."""
 
 
 def draw(
@@ -69,32 +52,32 @@ def draw(
     taps: pd.DataFrame | None = None,
     *,
     out: Path,
-    protocol: str = "steady",
-    H: float | str = DEFAULT_H,
-    transient: int | str | None = None,
-    taps_averaged: int | str = 30,
-    max_gammas: int | str = 6,
-    **options: object,
+    protocol: selection.Protocol = "steady",
+    H: float = DEFAULT_H,
+    transient: int | None = None,
+    taps_averaged: int = 30,
+    max_gammas: int = 6,
 ) -> list[Path]:
     """Draw the flat-measure figure from the taps table; write out.png, out.pdf and out.csv.
 
-    Returns the paths of the figure files.  Panels (b) and (c) show at most ``max_gammas`` Gamma
-    values, evenly spread over those present; (a), (d) and the table have all of them.
+    Returns the paths written.  The taps are ``analysis.selection.frictionless_taps(taps,
+    protocol, transient, taps_averaged)``; panels (b) and (c) show the width nearest ``H`` and at
+    most ``max_gammas`` Gamma values, evenly spread over those present; (a), (d) and the table
+    have all of them.
     """
     if taps is None or taps.empty:
         raise ValueError("flat_measure needs a non-empty taps table (--taps)")
     out = Path(out)
-    chosen = select_taps(taps, str(protocol), _optional_int(transient), int(taps_averaged))
+    chosen = selection.frictionless_taps(taps, protocol, transient, taps_averaged)
     if chosen.empty:
         raise ValueError(f"flat_measure: no frictionless {protocol} taps in the taps table")
     table = et.ensemble_table(chosen)
     widths = sorted(table["H"].unique())
-    H_show = float(widths[int(np.argmin(np.abs(np.array(widths) - float(H))))])
+    H_show = selection.nearest_width(widths, H)
     one = chosen[np.isclose(chosen["H"], H_show)]
-    gammas = sorted(one["gamma_nominal"].unique())
-    if len(gammas) > int(max_gammas):
-        pick = np.unique(np.rint(np.linspace(0, len(gammas) - 1, int(max_gammas))).astype(int))
-        gammas = [gammas[i] for i in pick]
+    gammas = selection.evenly_spread(sorted(one["gamma_nominal"].unique()), max_gammas)
+    fractions = et.n_stacked_fractions(one)
+    profiles = et.stacked_profiles(one)
     cmap = plt.get_cmap("viridis")
     shade = {g: cmap(i / max(len(gammas) - 1, 1) * 0.9) for i, g in enumerate(gammas)}
 
@@ -140,16 +123,18 @@ def draw(
         ax_a.set_ylabel("fraction of taps")
         ax_a.legend(loc="upper center", frameon=False, ncols=2)
 
-        dist = et.n_stacked_distribution(one)
         for g in gammas:
-            d = dist[dist["gamma_nominal"] == g].groupby("n_stacked")["count"].sum()
+            d = fractions[fractions["gamma_nominal"] == g]
             ax_b.plot(
-                d.index, d / d.sum(), "o-", color=shade[g], ms=4, lw=1.0, label=f"$\\Gamma = {g:g}$"
+                d["n_stacked"],
+                d["fraction"],
+                "o-",
+                color=shade[g],
+                ms=4,
+                lw=1.0,
+                label=f"$\\Gamma = {g:g}$",
             )
-            codes = one.loc[
-                (one["gamma_nominal"] == g) & one["on_model"].astype(bool), "gap_code"
-            ].tolist()
-            prof = et.stacked_profile(codes)
+            prof = profiles[profiles["gamma_nominal"] == g]
             if len(prof):
                 ax_c.plot(prof["position"] + 1, prof["expected"], "-", color=shade[g], lw=1.2)
                 ax_c.plot(
@@ -206,6 +191,7 @@ def draw(
         for ax, title in zip(axes.flat, titles, strict=True):
             ax.set_title(title, loc="left", fontsize=10.5)
         fig.suptitle(f"frictionless {protocol} taps", fontsize=11)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        table.to_csv(out.with_suffix(".csv"), index=False)
-        return save(fig, out)
+        written = save(fig, out)
+    csv = out.with_suffix(".csv")
+    table.to_csv(csv, index=False)
+    return [*written, csv]

@@ -9,12 +9,12 @@ The axis is fixed and tall enough for the highest disk of the whole tap; disks a
 their vertical velocity (container frame), the title gives the time since launch and the phase.
 
 Writes out.gif (matplotlib's PillowWriter) and, with the option ``strip=<png>``, a strip of a few
-frames of the tap side by side (the report shows PNGs, not GIFs).
+frames of the tap side by side (the report shows PNGs, not GIFs).  Times, phases and the frames
+kept are ``analysis.tap_timeline``.
 """
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 import matplotlib
@@ -22,22 +22,23 @@ import matplotlib
 matplotlib.use("Agg")  # files only; never needs a display
 
 import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.animation import PillowWriter  # noqa: E402
 from matplotlib.collections import PatchCollection  # noqa: E402
 from matplotlib.colors import Normalize  # noqa: E402
 from matplotlib.patches import Circle, Rectangle  # noqa: E402
 
-from analysis import dumps  # noqa: E402
+from analysis import dumps, tap_timeline  # noqa: E402
 
 MAX_FRAMES = 120  # the GIF keeps every k-th frame beyond this (uniform in time)
 STRIP_FRAMES = 8
 WALL = 0.22
 CMAP = "coolwarm"
 
-_TIMESTEP_RE = re.compile(r"^timestep\s+(\S+)", re.M)
-_START_RE = re.compile(r"^TAPCOLUMN_START (\d+)", re.M)
+OUTPUTS: tuple[str, ...] = (".gif",)
+"""Files ``draw`` writes under the stem ``out`` (the animation; no PNG or PDF)."""
+OUTPUT_OPTIONS: tuple[str, ...] = ("strip",)
+"""Options whose value is a further file ``draw`` writes (when given)."""
 
 
 def run_facts(movie: Path) -> dict[str, float]:
@@ -45,11 +46,10 @@ def run_facts(movie: Path) -> dict[str, float]:
     log = Path(movie).with_name("log.liggghts")
     if not log.is_file():
         raise ValueError(f"{log}: no engine log next to the movie (give dt= and start_step=)")
-    text = log.read_text(errors="replace")
-    dt, start = _TIMESTEP_RE.findall(text), _START_RE.findall(text)
-    if not dt or not start:
-        raise ValueError(f"{log}: no timestep or TAPCOLUMN_START line")
-    return {"dt": float(dt[-1]), "start_step": float(start[-1])}
+    try:
+        return tap_timeline.log_facts(log.read_text(errors="replace"))
+    except ValueError as exc:
+        raise ValueError(f"{log}: {exc}") from None
 
 
 def read_movie(movie: Path) -> list[dumps.Frame]:
@@ -57,18 +57,6 @@ def read_movie(movie: Path) -> list[dumps.Frame]:
     if not frames:
         raise ValueError(f"{movie}: no frames")
     return frames
-
-
-def _subsample(n: int, most: int) -> np.ndarray:
-    stride = max(1, int(np.ceil(n / most)))
-    keep = np.arange(0, n, stride)
-    return keep if keep[-1] == n - 1 else np.append(keep, n - 1)  # always the settled end
-
-
-def _phase(t: float, flight: float) -> str:
-    if t < 0:
-        return "at rest"
-    return "flight" if t <= flight else "landed, settling"
 
 
 class _Column:
@@ -106,38 +94,36 @@ def draw(
     taps: pd.DataFrame | None = None,
     *,
     out: Path,
-    movie: str | Path | None = None,
-    H: float | str | None = None,
-    gamma: float | str | None = None,
-    dt: float | str | None = None,
-    start_step: float | str | None = None,
-    gravity: float | str = 1.0,
-    fps: int | str = 15,
-    max_frames: int | str = MAX_FRAMES,
-    strip: str | Path | None = None,
-    **options: object,
+    movie: Path,
+    H: float | None = None,
+    gamma: float | None = None,
+    dt: float | None = None,
+    start_step: float | None = None,
+    gravity: float = 1.0,
+    fps: int = 15,
+    max_frames: int = MAX_FRAMES,
+    strip: Path | None = None,
 ) -> list[Path]:
     """Write out.gif (the tap) and, if ``strip`` is given, that PNG (a strip of frames).
 
-    ``movie``: the movie dump.  H, Gamma and the scene come from ``taps`` (the movie run's own
-    taps.parquet, one row) unless given; dt and start_step from the log next to the dump.
+    ``movie``: the movie dump.  H (sigma), gamma (sqrt(sigma g)) and the scene come from ``taps``
+    (the movie run's own taps.parquet, its last row) unless given; dt (sqrt(sigma/g)) and
+    start_step from the log next to the dump unless given; ``gravity`` in g.
     """
-    if movie is None:
-        raise ValueError("tap_movie needs --option movie=<movie.dump>")
     movie, out = Path(movie), Path(out)
     row = taps.iloc[-1] if taps is not None and len(taps) else None
     if H is None or gamma is None:
         if row is None:
             raise ValueError("tap_movie needs the movie run's taps table (--taps) or H= and gamma=")
-        H = row["H"] if H is None else H
-        gamma = row["gamma"] if gamma is None else gamma
-    H, gamma, gravity = float(H), float(gamma), float(gravity)
+        H = float(row["H"]) if H is None else H
+        gamma = float(row["gamma"]) if gamma is None else gamma
     facts = run_facts(movie) if dt is None or start_step is None else {}
-    dt = float(dt) if dt is not None else facts["dt"]
-    start = float(start_step) if start_step is not None else facts["start_step"]
+    dt = dt if dt is not None else facts["dt"]
+    start = start_step if start_step is not None else facts["start_step"]
     frames = read_movie(movie)
-    times = np.array([(f.timestep - start) * dt for f in frames])
-    flight = 2.0 * gamma / gravity
+    times = tap_timeline.frame_times([f.timestep for f in frames], dt, start)
+    flight = tap_timeline.flight_time(gamma, gravity)
+    phases = [tap_timeline.phase(t, flight) for t in times]
     top = max(float(f.y.max()) for f in frames) + 0.5 + 0.4
     norm = Normalize(-max(gamma, 1e-9), max(gamma, 1e-9))
     who = "" if row is None else f"{row['scene']}\n"
@@ -148,7 +134,7 @@ def draw(
     written = [out.with_suffix(".gif")]
 
     # the animation: one tall axis, fixed for the whole tap
-    keep = _subsample(len(frames), int(max_frames))
+    keep = tap_timeline.subsample(len(frames), max_frames)
     height = 7.0
     with plt.rc_context({"font.size": 8}):
         fig = plt.figure(figsize=(2.3, height), layout="constrained")
@@ -161,14 +147,14 @@ def draw(
         title = ax.set_title("", fontsize=7, loc="left")
 
         column.show(frames[-1])
-        title.set_text(f"{who}\n$t = {times[-1]:6.2f}$, {_phase(times[-1], flight)}")
+        title.set_text(f"{who}\n$t = {times[-1]:6.2f}$, {phases[-1]}")
         fig.canvas.draw()  # lay the figure out once, then freeze it: frames only move disks
         fig.set_layout_engine("none")
-        writer = PillowWriter(fps=int(fps))
+        writer = PillowWriter(fps=fps)
         with writer.saving(fig, str(written[0]), dpi=80):
             for i in keep:
                 column.show(frames[i])
-                title.set_text(f"{who}\n$t = {times[i]:6.2f}$, {_phase(times[i], flight)}")
+                title.set_text(f"{who}\n$t = {times[i]:6.2f}$, {phases[i]}")
                 writer.grab_frame()
         plt.close(fig)
 
@@ -177,7 +163,7 @@ def draw(
     # the strip: a few frames side by side, same axis
     written.append(Path(strip))
     written[1].parent.mkdir(parents=True, exist_ok=True)
-    picks = np.unique(np.linspace(0, len(frames) - 1, STRIP_FRAMES).round().astype(int))
+    picks = tap_timeline.spread_frames(len(frames), STRIP_FRAMES)
     with plt.rc_context({"font.size": 8}):
         fig, axes = plt.subplots(
             1,
@@ -190,7 +176,7 @@ def draw(
         for a, i in zip(axes.flat, picks, strict=True):
             col = _Column(a, H, top, len(frames[i].x), norm)
             col.show(frames[i])
-            a.set_title(f"$t = {times[i]:.2f}$\n{_phase(times[i], flight)}", fontsize=7)
+            a.set_title(f"$t = {times[i]:.2f}$\n{phases[i]}", fontsize=7)
         axes.flat[0].set_ylabel(r"$y$ ($\sigma$)")
         fig.colorbar(col.disks, ax=axes.flat[-1], shrink=0.5, pad=0.05).set_label(
             r"$v_y$ ($\sqrt{\sigma g}$)", fontsize=7

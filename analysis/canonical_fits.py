@@ -1,0 +1,99 @@
+"""Canonical (Edwards) fits of the frictionless steady taps, per scene and Gamma (no I/O).
+
+In the Edwards ensemble of the Bowles-Ashwin model an N-disk column of width H is in state M
+(M stacked gaps, volume V_M in sigma^2) with probability Omega(N, M) exp(-V_M/lam_chi) / Z, where
+lam_chi = lambda*chi (sigma^2) is the compactivity.  ``fit_table`` fits lam_chi by maximum
+likelihood to the volumes of every (frictionless scene, Gamma) and tests the fitted law with a
+G-test of the M histogram (``analysis.ensemble_tests.canonical_gof``); ``fitted_pmfs`` gives the
+fitted probabilities of every allowed state for drawing beside the observed histogram.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from analysis import bowles_ashwin as ba
+from analysis import ensemble_tests as et
+from analysis.steps import steady_taps
+
+FIT_KEYS = ("run", "scene", "H", "N", "mu", "gamma_nominal")
+FIT_COLUMNS = (
+    "run",
+    "scene",
+    "H",
+    "N",
+    "mu",
+    "gamma",
+    "lam_chi",
+    "lam_chi_err",
+    "n",
+    "G",
+    "dof",
+    "p",
+)
+
+
+def fit_table(taps: pd.DataFrame, transient: int | None = None) -> pd.DataFrame:
+    """Canonical fits of the frictionless steady taps, one row per (scene, Gamma), sorted.
+
+    The first ``transient`` taps of every steady chain are dropped (None: the default of
+    ``analysis.steps.steady_taps``); instances are pooled.  Columns (FIT_COLUMNS): run, scene,
+    H (sigma), N, mu, gamma (the nominal Gamma, sqrt(sigma g)), lam_chi and lam_chi_err (ML
+    estimate and its standard error, sigma^2), n (taps), G, dof and p (G-test of the M histogram
+    against the fitted canonical pmf).
+    """
+    steady = steady_taps(taps, transient)
+    steady = steady[~steady["frictional"].astype(bool)]
+    keys = list(FIT_KEYS)
+    rows = []
+    for key, grp in steady.groupby(keys, sort=True):
+        gof = et.canonical_gof(grp["V"].to_numpy(float), int(key[3]), float(key[2]))
+        rows.append(
+            {
+                **dict(zip(keys, key, strict=True)),
+                "lam_chi": gof["lam_chi"],
+                "lam_chi_err": gof["lam_chi_err"],
+                "n": int(gof["n"]),
+                "G": gof["G"],
+                "dof": int(gof["dof"]),
+                "p": gof["p"],
+            }
+        )
+    columns = [*keys, "lam_chi", "lam_chi_err", "n", "G", "dof", "p"]
+    return pd.DataFrame(rows, columns=columns).rename(columns={"gamma_nominal": "gamma"})
+
+
+def fitted_pmfs(fits: pd.DataFrame) -> pd.DataFrame:
+    """The fitted canonical probability of every allowed state, for each usable row of ``fits``.
+
+    A row is usable when its lam_chi is finite and non-zero (a zero MLE puts all mass on one
+    state and has no pmf to draw).  Columns: scene, gamma, lam_chi, lam_chi_err, M, V (V_M,
+    sigma^2, from ``allowed_states``) and p (Omega exp(-V/lam_chi)/Z, summing to 1 per fit), in
+    the order of ``fits`` and of M.
+    """
+    parts = []
+    for _, fit in fits.iterrows():
+        lam = float(fit["lam_chi"])
+        if not math.isfinite(lam) or lam == 0:
+            continue
+        N, H = int(fit["N"]), float(fit["H"])
+        states = ba.allowed_states(N, H)
+        parts.append(
+            pd.DataFrame(
+                {
+                    "scene": fit["scene"],
+                    "gamma": float(fit["gamma"]),
+                    "lam_chi": lam,
+                    "lam_chi_err": float(fit["lam_chi_err"]),
+                    "M": states["M"].to_numpy(np.int64),
+                    "V": states["V"].to_numpy(float),
+                    "p": np.asarray(ba.canonical_pmf(N, H, lam), dtype=float),
+                }
+            )
+        )
+    if not parts:
+        return pd.DataFrame(columns=["scene", "gamma", "lam_chi", "lam_chi_err", "M", "V", "p"])
+    return pd.concat(parts, ignore_index=True)
