@@ -9,7 +9,6 @@ one line naming the field or file.
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 import math
 import sys
@@ -18,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from analysis import bowles_ashwin
+from analysis.figures import draw_figure
 from tapcolumn import config as cfg
 from tapcolumn import layout, render, scene, tables
 from tapcolumn.chain import segment
@@ -92,23 +92,18 @@ def _setup_figure(p: argparse.ArgumentParser) -> None:
 def _figure(args: argparse.Namespace) -> int:
     """Draw one figure of analysis.figures from the stored tables (no engine runs)."""
 
+    options: dict[str, str] = {}
+    for option in args.option:
+        key, sep, value = option.partition("=")
+        if not sep:
+            raise TapcolumnError(f"figure {args.name}: --option {option!r}: expected KEY=VALUE")
+        options[key] = value
+    paths = {"steps": args.steps, "taps": args.taps}
+    stored = {key: tables.read_table(path) for key, path in paths.items() if path is not None}
     try:
-        module = importlib.import_module(f"analysis.figures.{args.name}")
-    except ModuleNotFoundError:
-        raise TapcolumnError(f"figure: no figure module analysis.figures.{args.name}") from None
-    stored: dict[str, Any] = {}
-    for key in ("steps", "taps"):
-        path = getattr(args, key)
-        if path is not None:
-            stored[key] = tables.read_table(path)
-    bad = [o for o in args.option if "=" not in o]
-    if bad:
-        raise TapcolumnError(f"figure {args.name}: --option {bad[0]!r} is not KEY=VALUE")
-    options = dict(o.split("=", 1) for o in args.option)
-    try:
-        written = module.draw(**stored, out=args.out, **options)
-    except (ValueError, KeyError) as exc:
-        raise TapcolumnError(f"figure {args.name}: {exc}") from None
+        written = draw_figure(args.name, **stored, out=args.out, options=options)
+    except ValueError as exc:  # one line, already "figure <name>: ..."
+        raise TapcolumnError(str(exc)) from None
     for path in written:
         print(path)
     return 0

@@ -126,3 +126,25 @@ def test_every_subcommand_help_says_what_it_does(name):
     doc = (COMMANDS[name][1].__doc__ or "").strip().splitlines()
     assert doc and len(doc[0].split()) >= 5, f"{name}: no one-line description"
     assert " ".join(doc[0].split()) in " ".join(proc.stdout.split()), proc.stdout
+
+
+def test_workflow_declares_every_table_a_figure_writes():
+    """workflow/rules/common.smk lists the extra files of each figure without importing the
+    figure modules (matplotlib at every parse); they must be the modules' own OUTPUTS."""
+    import importlib
+    import re
+
+    text = (REPO / "workflow" / "rules" / "common.smk").read_text()
+    declared = ast.literal_eval(re.search(r"^FIGURE_TABLES = (\{.*\})$", text, re.M).group(1))
+    for name in (
+        "fig1_columns",
+        "fig3_phi_gamma",
+        "fig4_scaled",
+        "fig5_histograms",
+        "fig6_fluctuations",
+        "flat_measure",
+        "fig2_analytic",
+    ):
+        outputs = importlib.import_module(f"analysis.figures.{name}").OUTPUTS
+        assert outputs[:2] == (".png", ".pdf"), name
+        assert list(outputs[2:]) == declared.get(name, []), name

@@ -232,7 +232,7 @@ def test_restitution_0_01_is_refused_by_liggghts_with_one_line(tmp_path):
     # refused before the engine starts, naming the scene, the restitution and the limit
     assert "restitution = 0.01 needs engine input" in message
     assert "LIGGGHTS 3.8 accepts only 0.05 < e <= 1" in message
-    assert not any((tmp_path / n).exists() for n in segment.OUTPUTS)
+    assert not any((tmp_path / n).exists() for n in segment.outputs())
     assert not (tmp_path / "failed").exists()
 
 
@@ -303,7 +303,7 @@ def test_heavy_frictionless_tall_column_settles(tmp_path):
         message = str(exc)
         assert "\n" not in message
         assert "not settled after 200.0 time units (max disk KE" in message, message
-        assert not any((tmp_path / n).exists() for n in segment.OUTPUTS)
+        assert not any((tmp_path / n).exists() for n in segment.outputs())
         raise
     assert_physical(params, table)
 

@@ -88,8 +88,8 @@ def draw_figure(
     an optional one, bool is true/false (any case), tuple[float, ...] is comma-separated.  An
     unknown option, a missing required one or a value of the wrong type is a one-line ValueError
     naming the figure and the option; a ValueError or KeyError of ``draw`` (bad tables) comes out
-    as a ValueError starting "figure <name>: " too.  A figure that writes other files than it declares
-    (``declared_outputs``) is a RuntimeError: a bug in the figure, not bad input.
+    as a ValueError starting "figure <name>: " too.  A figure that writes other files than it
+    declares (``declared_outputs``) is a RuntimeError: a bug in the figure, not bad input.
     """
     module = figure_module(name)
     kinds = option_types(name)

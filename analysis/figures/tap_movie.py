@@ -41,9 +41,9 @@ OUTPUT_OPTIONS: tuple[str, ...] = ("strip",)
 """Options whose value is a further file ``draw`` writes (when given)."""
 
 
-def run_facts(movie: Path) -> dict[str, float]:
-    """dt and the first step of the tap, from the engine log next to the movie dump."""
-    log = Path(movie).with_name("log.liggghts")
+def run_facts(movie: Path, log: Path | None = None) -> dict[str, float]:
+    """dt and the first step of the tap, from the engine log (default: log.liggghts beside it)."""
+    log = Path(movie).with_name("log.liggghts") if log is None else Path(log)
     if not log.is_file():
         raise ValueError(f"{log}: no engine log next to the movie (give dt= and start_step=)")
     try:
@@ -103,12 +103,14 @@ def draw(
     fps: int = 15,
     max_frames: int = MAX_FRAMES,
     strip: Path | None = None,
+    log: Path | None = None,
 ) -> list[Path]:
     """Write out.gif (the tap) and, if ``strip`` is given, that PNG (a strip of frames).
 
     ``movie``: the movie dump.  H (sigma), gamma (sqrt(sigma g)) and the scene come from ``taps``
     (the movie run's own taps.parquet, its last row) unless given; dt (sqrt(sigma/g)) and
-    start_step from the log next to the dump unless given; ``gravity`` in g.
+    start_step from the engine's ``log`` (default: log.liggghts next to the dump) unless given;
+    ``gravity`` in g.
     """
     movie, out = Path(movie), Path(out)
     row = taps.iloc[-1] if taps is not None and len(taps) else None
@@ -117,7 +119,7 @@ def draw(
             raise ValueError("tap_movie needs the movie run's taps table (--taps) or H= and gamma=")
         H = float(row["H"]) if H is None else H
         gamma = float(row["gamma"]) if gamma is None else gamma
-    facts = run_facts(movie) if dt is None or start_step is None else {}
+    facts = run_facts(movie, log) if dt is None or start_step is None else {}
     dt = dt if dt is not None else facts["dt"]
     start = start_step if start_step is not None else facts["start_step"]
     frames = read_movie(movie)

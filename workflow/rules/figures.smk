@@ -122,4 +122,5 @@ if not FROM_TABLES:
             stem=lambda wc, output: output.gif.removesuffix(".gif"),
         shell:
             "{params.tapcolumn} figure tap_movie --taps {input.taps} --out {params.stem}"
-            " --option movie={input.dump} --option strip={output.strip} 2> {log}"
+            " --option movie={input.dump} --option log={input.engine_log}"
+            " --option strip={output.strip} 2> {log}"
