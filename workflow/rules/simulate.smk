@@ -45,6 +45,11 @@ if not FROM_TABLES:
             dump=f"{MOVIE_DIR}/movie.dump",
             taps=f"{MOVIE_DIR}/taps.parquet",
             engine_log=f"{MOVIE_DIR}/{ENGINE_LOG}",
+            # the rest of the one-tap segment it runs
+            restart=f"{MOVIE_DIR}/final.restart",
+            restart_check=f"{MOVIE_DIR}/final.restart.check",
+            settled=f"{MOVIE_DIR}/settled.dump",
+            deck=f"{MOVIE_DIR}/in.tap",
         log:
             f"{RESULTS}/logs/simulate/movie_tap.log",
         threads: 1
