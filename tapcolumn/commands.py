@@ -284,10 +284,24 @@ def _tables(args: argparse.Namespace) -> int:
 
     config = cfg.load(args.config)
     taps, steps, timings = tables.assemble(config, layout.segment_tables(config, args.results))
-    tables.write_table_atomic(taps, args.taps)
-    tables.write_table_atomic(steps, args.steps)
-    tables.write_table_atomic(timings, args.timings)
+    tables.write_table_atomic(taps, args.taps, "taps")
+    tables.write_table_atomic(steps, args.steps, "steps")
+    tables.write_table_atomic(timings, args.timings, "timings")
     print(f"{args.taps}: {len(taps)} taps; {args.steps}: {len(steps)} steps", file=sys.stderr)
+    return 0
+
+
+def _setup_compare(p: argparse.ArgumentParser) -> None:
+    p.add_argument("first", type=Path, help="a parquet table")
+    p.add_argument("second", type=Path, help="the table to compare it with")
+
+
+@command("compare-tables", _setup_compare)
+def _compare_tables(args: argparse.Namespace) -> int:
+    """Exit 0 when two parquet tables hold the same data byte for byte, field metadata aside."""
+    if tables.data_bytes(args.first) != tables.data_bytes(args.second):
+        raise TapcolumnError(f"{args.first} and {args.second} hold different data")
+    print(f"{args.first} and {args.second}: same data")
     return 0
 
 

@@ -7,14 +7,18 @@ timings (engine cost, kept apart so that taps.parquet is byte-identical on a rer
 
 from __future__ import annotations
 
+import io
 import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 
 from analysis import steps as step_stats
+from tapcolumn import columns
 from tapcolumn.errors import TapcolumnError
 
 SORT_KEYS = ["protocol", "scene", "kind", "instance", "tap"]
@@ -33,13 +37,31 @@ def read_table(path: Path) -> pd.DataFrame:
         ) from None
 
 
-def write_table_atomic(table: pd.DataFrame, path: Path) -> None:
-    """Write a parquet table under a temporary name and rename: never a half-written table."""
+def write_table_atomic(table: pd.DataFrame, path: Path, name: str | None = None) -> None:
+    """Write a parquet table under a temporary name and rename: never a half-written table.
+
+    With `name` (taps, steps, timings) every column carries its unit and description from the
+    data dictionary (tapcolumn.columns) as parquet field metadata.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp")
-    table.to_parquet(tmp, index=False)
+    arrow = pa.Table.from_pandas(table, preserve_index=False)
+    if name is not None:
+        arrow = columns.with_field_metadata(arrow, name)
+    pq.write_table(arrow, tmp)
     os.replace(tmp, path)
+
+
+def data_bytes(path: Path) -> bytes:
+    """The table in `path` written again as `write_table_atomic` writes it without field metadata.
+
+    Two tables with equal data_bytes hold the same rows, columns and types, byte for byte; only
+    the data dictionary's units and descriptions may differ.
+    """
+    buf = io.BytesIO()
+    pq.write_table(pa.Table.from_pandas(read_table(path), preserve_index=False), buf)
+    return buf.getvalue()
 
 
 def assemble(

@@ -126,19 +126,29 @@ def test_same_config_and_seed_give_byte_identical_taps(smoke_run, tmp_path):
     assert (tmp_path / RESULTS / "taps.parquet").read_bytes() == first
 
 
-def test_damaged_segment_table_fails_the_tables_rule_and_keeps_tables(smoke_run, tmp_path):
-    """Rows are computed once, by the job that ran the segment; a segment table damaged later
-    stops the tables rule with one line naming it, and the finished tables are kept."""
+def test_damaged_segment_table_fails_the_tables_rule_and_loses_no_segment(smoke_run, tmp_path):
+    """Rows are computed once, by the job that ran the segment. A segment table damaged later
+    stops the tables rule with one line naming it; every other segment and the figures stay,
+    and re-running only the damaged segment gives the original tables back, byte for byte."""
     work = tmp_path / "w"
     shutil.copytree(smoke_run, work, symlinks=True)
     taps_before = (work / RESULTS / "taps.parquet").read_bytes()
-    seg = work / RESULTS / "chains/H1.846_N24_mu1e-05/ramp/i0/seg1/taps.parquet"
+    chains = work / RESULTS / "chains"
+    others = {p: p.read_bytes() for p in chains.rglob("*") if p.is_file() and "seg1" not in str(p)}
+    seg = chains / "H1.846_N24_mu1e-05/ramp/i0/seg1/taps.parquet"
     data = seg.read_bytes()
     seg.write_bytes(data[: len(data) // 2])  # truncated, newer than the tables
     proc = snakemake(work, f"{RESULTS}/taps.parquet", check=False)
     assert proc.returncode != 0
-    log = (work / RESULTS / "logs/tables.log").read_text()
-    assert "seg1/taps.parquet: not a readable parquet table" in log, log
+    log = (work / RESULTS / "logs/tables.log").read_text().strip().splitlines()
+    assert "seg1/taps.parquet: not a readable parquet table" in log[-1], log
+    assert all(p.read_bytes() == b for p, b in others.items())
+    assert (work / RESULTS / "figures" / "fig3_phi_gamma.png").exists()
+    seg.unlink()  # the one damaged result is run again, nothing else
+    assert planned_segments(work, SMOKE) == [
+        "scene=H1.846_N24_mu1e-05, kind=ramp, instance=0, segment=1"
+    ]
+    snakemake(work, f"{RESULTS}/taps.parquet")
     assert (work / RESULTS / "taps.parquet").read_bytes() == taps_before
 
 
@@ -210,3 +220,23 @@ def test_figures_from_stored_tables_start_no_engine(smoke_run, tmp_path):
     for png in (smoke_run / RESULTS / "figures").glob("*.png"):
         rebuilt = stored / RESULTS / "figures" / png.name
         assert rebuilt.read_bytes() == png.read_bytes(), png.name
+
+
+def test_tables_carry_the_data_dictionary(smoke_run):
+    """Every column of the three tables has its unit and description as parquet field
+    metadata, and compare-tables sees the same data once that metadata is set aside."""
+    import pyarrow.parquet as pq
+
+    from tapcolumn import columns, tables
+
+    for name in ("taps", "steps", "timings"):
+        path = smoke_run / RESULTS / f"{name}.parquet"
+        schema = pq.read_schema(path)
+        known = columns.table_columns(name)
+        for field in schema:
+            assert field.metadata[b"unit"].decode() == known[field.name].unit, field.name
+            assert field.metadata[b"description"].decode() == known[field.name].description
+        bare = tables.data_bytes(path)
+        assert bare != path.read_bytes()  # the metadata is in the file
+        frame = pd.read_parquet(path)
+        assert pq.read_table(__import__("io").BytesIO(bare)).to_pandas().equals(frame)
