@@ -61,9 +61,11 @@ def default_scene(mu: float = 1e-5) -> dict[str, Any]:
 @pytest.mark.parametrize("speed", IMPACT_SPEEDS)
 @pytest.mark.parametrize("kind", restitution.KINDS)
 @pytest.mark.parametrize("preset", sorted({CONFIG["preset"], "accurate"}))
-def test_effective_restitution(preset: str, kind: str, speed: float) -> None:
-    """A disk dropped on the base and a head-on pair leave at e = 0.058 +- 0.003."""
-    params = scene.deck_physics(default_scene(), CONFIG, preset_name=preset)
+@pytest.mark.parametrize("mu", [1e-5, 0.5])
+def test_effective_restitution(mu: float, preset: str, kind: str, speed: float) -> None:
+    """A disk dropped on the base and a head-on pair leave at e = 0.058 +- 0.003, in the
+    frictional scene's decks (tangential history, no tangential damping) as in the frictionless."""
+    params = scene.deck_physics(default_scene(mu), CONFIG, preset_name=preset)
     e = calibration.effective_restitution(params, speed, kind)
     pair = restitution.impact_contact(params, kind)
     ratio = params.dt / contact.collision_time(pair, speed)
@@ -204,11 +206,13 @@ def friction_machinery(text: str) -> dict[str, Any]:
     }
     integrators = [c[3] for c in commands if c[0] == "fix" and c[3].startswith("nve")]
     friction = [c for c in commands if c[0] == "fix" and "coefficientFriction" in c]
+    damping_off = [c for c in contact_lines if " ".join(c[-2:]) == "tangential_damping off"]
     return {
         "contacts": len(contact_lines),
         "tangential": tangential,
         "integrators": integrators,
         "friction": len(friction),
+        "damping_off": len(damping_off),
     }
 
 
@@ -230,6 +234,9 @@ def test_frictionless_decks_have_no_tangential_history_or_rotation(deck: str) ->
     assert loose["integrators"] == ["nve"]
     assert loose["friction"] == 0
     assert rough["tangential"] == {"tangential history"}
+    # no tangential damping on any frictional contact: LIGGGHTS adds it without the Coulomb cap
+    # (tests/test_friction.py); frictionless contacts have no tangential model to set
+    assert (loose["damping_off"], rough["damping_off"]) == (0, 4)
     assert rough["integrators"] == ["nve/sphere"]
     assert rough["friction"] == 1
     assert "history" not in render(frictionless)

@@ -12,7 +12,6 @@ from __future__ import annotations
 import copy
 import math
 import re
-import subprocess
 import sys
 from pathlib import Path
 
@@ -20,12 +19,13 @@ import numpy as np
 import pandas as pd
 import pytest
 from deck_text import deck_commands as commands
+from disk_probes import slide
 
 from analysis import bowles_ashwin
 from tapcolumn import calibration, contact, engine_log, engines, restitution, scene
 from tapcolumn import config as cfg
-from tapcolumn.deck import DeckPhysics, template_values
-from tapcolumn.render import render_deck, render_template
+from tapcolumn.deck import DeckPhysics
+from tapcolumn.render import render_deck
 from tapcolumn.segment import run_segment
 
 REPO = Path(__file__).resolve().parent.parent
@@ -96,9 +96,16 @@ def liggghts_physics(text: str) -> dict:
     # LIGGGHTS in 2D takes `density` as an area density: m = pi r^2 rho (checked against the
     # engine's own mass[1] when the deck model was set up)
     values["mass"] = math.pi * (diameter[0] / 2) ** 2 * density
-    values["tangential"] = {" ".join(_after(c, "tangential")) for c in cmds if "model" in c}
+    models = [c for c in cmds if "model" in c]
+    values["tangential"] = {" ".join(_after(c, "tangential")) for c in models}
+    # every contact's tangential damping: LIGGGHTS' default is on
+    values["tangential_damping"] = {
+        _after(c, "tangential_damping")[0] if "tangential_damping" in c else "on" for c in models
+    }
     values.update(_common(cmds))
-    values["walls"] = {(c[-2], float(c[-1])) for c in cmds if c[0] == "fix" and c[3] == "wall/gran"}
+    # the plane and its position follow `primitive type 2` (model settings may come after them)
+    walls = [c[c.index("primitive") + 3 :] for c in cmds if c[0] == "fix" and c[3] == "wall/gran"]
+    values["walls"] = {(w[0], float(w[1])) for w in walls}
     return values
 
 
@@ -112,17 +119,20 @@ def lammps_physics(text: str) -> dict:
         e_mod, e, nu = map(float, _after(words, "hertz/material", 3))
         tang = _after(words, "tangential", 4)
         mu = float(tang[3]) if tang[0] == "mindlin" else float(tang[2])
+        # mindlin k_t x_gamma,t mu: x_gamma,t scales the tangential damping
+        damping = float(tang[2]) if tang[0] == "mindlin" else 0.0
         assert _after(words, "damping") == ["coeff_restitution"]
-        return (e_mod, e, nu, mu, tang[0])
+        return (e_mod, e, nu, mu, tang[0], damping)
 
     all_models = {model(c) for c in models}
     assert len(all_models) == 1, all_models  # walls use exactly the pair's contact model
-    ((e_mod, e, nu, mu, tang),) = all_models
+    ((e_mod, e, nu, mu, tang, damping),) = all_models
     sets = [c for c in cmds if c[0] == "set"]
     density = [float(_after(c, "density/disc")[0]) for c in sets if "density/disc" in c]
     assert not any("density" in c for c in sets), "plain `density` gives a 3D sphere's mass"
     diameter = [float(_after(c, "diameter")[0]) for c in sets if "diameter" in c]
     values = {"E": e_mod, "e": e, "nu": nu, "mu": mu, "tangential": {tang}}
+    values["tangential_damping"] = damping
     values["mass"] = math.pi * (diameter[0] / 2) ** 2 * density[0]
     values.update(_common(cmds))
     walls = set()
@@ -157,13 +167,17 @@ def test_decks_of_both_engines_encode_the_same_physics(mu: float) -> None:
     """H (the right wall), N, disk mass, E, nu, e, mu, dt, g and the pour read back from the
     rendered LIGGGHTS and LAMMPS decks of one scene are equal, and equal the scene model's."""
     params = scene.deck_physics(default_scene(mu), CONFIG)
-    lig = liggghts_physics(render_deck(params, "liggghts"))
-    lmp = lammps_physics(render_deck(params, "lammps"))
+    lig = liggghts_physics(render_deck(params, engine="liggghts"))
+    lmp = lammps_physics(render_deck(params, engine="lammps"))
     for key in ("N", "E", "nu", "e", "mu", "dt", "g", "dimension", "pour", "walls"):
         assert lig[key] == lmp[key], key
     assert lig["mass"] == pytest.approx(params.mass, rel=1e-12)
     assert lmp["mass"] == pytest.approx(params.mass, rel=1e-12)
     assert lig["walls"] == {("xplane", 0.0), ("xplane", params.H), ("yplane", 0.0)}
+    # one tangential law: spring + Coulomb cap, no tangential damping in either engine
+    # (LIGGGHTS would add it uncapped, tests/test_friction.py)
+    if params.frictional:
+        assert lig["tangential_damping"] == {"off"} and lmp["tangential_damping"] == 0.0
     expect_mu = params.mu if params.frictional else 0.0
     assert (lig["N"], lig["E"], lig["nu"], lig["e"], lig["mu"], lig["dt"], lig["g"]) == (
         params.N,
@@ -184,12 +198,13 @@ def test_decks_of_both_engines_encode_the_same_physics(mu: float) -> None:
 
 @pytest.mark.parametrize("deck", ["tap", "impact"])
 def test_lammps_decks_have_only_the_effects_a_scene_calls_for(deck: str) -> None:
-    """Frictionless: no tangential force, translation only; frictional: Mindlin with Coulomb mu,
-    disk inertia (nve/sphere disc). limit_damping is never on (it raises e_eff to 0.22)."""
+    """Frictionless: no tangential force, translation only; frictional: Mindlin with Coulomb mu
+    and no tangential damping, disk inertia (nve/sphere disc). limit_damping is never on (it
+    raises e_eff to 0.22)."""
 
     def render(params: DeckPhysics) -> str:
         if deck == "tap":
-            return render_deck(params, "lammps")
+            return render_deck(params, engine="lammps")
         impact = calibration.impact_setup(params, 1.0, "base")
         return calibration.render_impact(params, impact, "lammps")
 
@@ -201,6 +216,7 @@ def test_lammps_decks_have_only_the_effects_a_scene_calls_for(deck: str) -> None
     assert "mindlin" not in loose and "nve/sphere" not in loose
     assert lammps_physics(rough)["tangential"] == {"mindlin"}
     assert lammps_physics(rough)["mu"] == 0.5
+    assert lammps_physics(rough)["tangential_damping"] == 0.0
     assert lammps_physics(rough)["integrators"] == ["nve/sphere disc"]
     for text in (loose, rough):
         words = {w for c in commands(text) for w in c}
@@ -231,11 +247,13 @@ def test_lammps_command_runs_the_engine_binary_itself() -> None:
 @pytest.mark.parametrize("speed", IMPACT_SPEEDS)
 @pytest.mark.parametrize("kind", restitution.KINDS)
 @pytest.mark.parametrize("preset", sorted({CONFIG["preset"], "accurate"}))
-def test_lammps_effective_restitution(preset: str, kind: str, speed: float) -> None:
+@pytest.mark.parametrize("mu", [1e-5, 0.5])
+def test_lammps_effective_restitution(mu: float, preset: str, kind: str, speed: float) -> None:
     """A disk dropped on the base and a head-on pair leave at e = 0.058 +- 0.003 (engine input
     centred by scene.engine_restitution), and LAMMPS' e_eff is the LIGGGHTS contact law's
-    (restitution.discrete_restitution) within 5e-5: one input serves both engines."""
-    params = scene.deck_physics(default_scene(), CONFIG, preset_name=preset)
+    (restitution.discrete_restitution) within 5e-5: one input serves both engines. The
+    frictional scene's decks (Mindlin, no tangential damping) give the same normal impacts."""
+    params = scene.deck_physics(default_scene(mu), CONFIG, preset_name=preset)
     e = calibration.effective_restitution(params, speed, kind, engine="lammps")
     pair = restitution.impact_contact(params, kind)
     replica = restitution.discrete_restitution(params.restitution_input, speed, pair, params.dt)
@@ -312,74 +330,7 @@ def test_lammps_frictionless_settled_columns_are_exact_states(tmp_path: Path) ->
         assert row.on_model
 
 
-# --- the one contact difference between the engines: LIGGGHTS' uncapped tangential damping ---
-
-_SLIDE_RE = re.compile(r"^TAPCOLUMN_SLIDE (\d+) (\S+) (\S+) (\S+)")
-
-
-def slide(
-    params: DeckPhysics, v0: float, steps: int, eng: str, work: Path, settle: bool = False
-) -> subprocess.CompletedProcess:
-    """Run slide.in.j2: a disk set sliding at v0 along the base for `steps` steps, then (with
-    `settle`) the tap deck's settle loop."""
-    wall = contact.disk_contacts(params.mass, scene.RADIUS, params.youngs, params.poisson)[1]
-    y = scene.RADIUS - contact.static_overlap(wall, params.mass * params.gravity)
-    state = {"x": params.H / 2, "y": y, "vx": v0, "steps": steps, "settle": settle}
-    deck = render_template("slide.in.j2", eng, p=template_values(params), s=state)
-    work.mkdir(parents=True, exist_ok=True)
-    (work / "in.slide").write_text(deck)
-    return subprocess.run(
-        engines.command(eng, "in.slide", "log.slide"),
-        cwd=work,
-        capture_output=True,
-        text=True,
-        stdin=subprocess.DEVNULL,
-        check=False,
-    )
-
-
-def run_slide(params: DeckPhysics, v0: float, steps: int, eng: str, work: Path) -> float:
-    """Velocity of a disk set sliding at v0 along the base, `steps` steps later."""
-    proc = slide(params, v0, steps, eng, work)
-    found = [m for line in proc.stdout.splitlines() if (m := _SLIDE_RE.match(line))]
-    assert proc.returncode == 0 and found, proc.stdout[-2000:]
-    return float(found[0].group(2))
-
-
-@pytest.mark.engine
-@pytest.mark.lammps
-def test_sliding_disk_shows_liggghts_uncapped_tangential_damping(tmp_path: Path) -> None:
-    """A disk at rest on the base set sliding at v0 = 1: LAMMPS decelerates at exactly mu g
-    (Coulomb). LIGGGHTS loses an extra dt/2 gamma_t v0 / m at once: a `run` starts by computing
-    forces without updating the contact history, the zero tangential spring is then below the
-    Coulomb limit, and in that (sticking) branch LIGGGHTS adds the damping -gamma_t v_t without
-    capping it at mu F_n (LAMMPS caps spring + damping). Every `run` of the tap deck that starts
-    with disks sliding along a wall (launch, landing) gets this kick; it is what makes the two
-    engines' frictional phi differ at large Gamma in narrow channels (cross_engine.md)."""
-    params = short_scene(1, 0.5, CONFIG["preset"], gamma_max=10.0)
-    v0, t = 1.0, 0.2  # sliding lasts v0 / (3 mu g) = 0.67 for a disk
-    steps = round(t / params.dt)
-    coulomb = v0 - params.mu * params.gravity * steps * params.dt
-    lmp = run_slide(params, v0, steps, "lammps", tmp_path / "lammps")
-    lig = run_slide(params, v0, steps, "liggghts", tmp_path / "liggghts")
-    assert lmp == pytest.approx(coulomb, abs=1e-4)
-    # LIGGGHTS' damping coefficient (normal_model_hertz: gamma_t = 2 sqrt(5/6) |beta| sqrt(S_t m*),
-    # S_t = 8 G* sqrt(R* delta)), delta the static overlap on the base
-    wall = contact.disk_contacts(params.mass, scene.RADIUS, params.youngs, params.poisson)[1]
-    delta = contact.static_overlap(wall, params.mass * params.gravity)
-    g_star = params.youngs / (4.0 * (2.0 - params.poisson) * (1.0 + params.poisson))
-    log_e = math.log(params.restitution_input)
-    beta = abs(log_e) / math.hypot(log_e, math.pi)
-    gamma_t = (
-        2.0
-        * math.sqrt(5.0 / 6.0)
-        * beta
-        * math.sqrt(8.0 * g_star * math.sqrt(wall.r_eff * delta) * wall.m_eff)
-    )
-    kick = 0.5 * params.dt * gamma_t * v0 / params.mass
-    assert kick > 100 * 1e-4  # the kick is far outside the tolerance (about 0.018 here)
-    assert lig == pytest.approx(coulomb - kick, abs=1e-4)
-
+# --- a frictional disk rolling on the base -------------------------------------------------
 
 _SETTLED_RE = re.compile(r"^TAPCOLUMN_SETTLED (\S+) (\S+) (\S+) (\S+)")
 
