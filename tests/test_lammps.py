@@ -355,8 +355,13 @@ def test_disk_rolling_on_the_base_is_put_to_rest(eng: str, tmp_path: Path) -> No
     """A disk set sliding at v0 = 1e-3 rolls on at 2 v0 / 3 once friction has stopped the slip
     (KE 2.2e-7 m g sigma, between settle_ke 1e-8 and sleep_ke 1e-6): without rolling resistance
     it never settles. Past sleep_after = 2 the settle loop puts it to rest once and the run
-    settles, within one check of 2 time units; with sleep_after at the budget it stops with the
-    one-line 'not settled' error, as a frictional tap did before."""
+    settles before a second sleep would be due; with sleep_after at the budget it stops with the
+    one-line 'not settled' error, as a frictional tap did before.
+
+    The sleep zeroes the velocities, not the base contact's tangential spring, and with no
+    tangential damping the spring's vibration stays (|vx| up to 2.6e-4, KE up to 3.4 settle_ke,
+    both engines): the run settles at the first check that samples its KE below settle_ke (the
+    third after the sleep here), and then by the settle criterion only."""
     v0, steps = 1e-3, 200
     params = rolling_scene(sleep_after=2.0)
     assert params.sleep_after_checks < params.settle_max_checks
@@ -365,8 +370,12 @@ def test_disk_rolling_on_the_base_is_put_to_rest(eng: str, tmp_path: Path) -> No
     assert proc.returncode == 0 and found, proc.stdout[-2000:]
     checks, sleeps, vx, _ = (float(g) for g in found[0].groups())
     assert sleeps == 1
-    assert abs(vx) < 1e-12  # at rest (the base still pushes with round-off forces)
-    assert checks == params.sleep_after_checks + 1  # at rest in the check after the sleep
+    # at rest by the settle criterion (a rolling disk has 20 times its KE), not exactly
+    assert 0.5 * params.mass * vx**2 < params.settle_ke_abs
+    # settled after the sleep, and before the calm window would put it to sleep again
+    assert (
+        params.sleep_after_checks < checks <= params.sleep_after_checks + params.sleep_calm_checks
+    )
     awake = rolling_scene(sleep_after=6.0)
     assert awake.sleep_after_checks >= awake.settle_max_checks  # no sleep clause in the deck
     proc = slide(awake, v0, steps, eng, tmp_path / "awake", settle=True)
