@@ -1,4 +1,5 @@
-"""Rewrite the README's generated tables from the stored study data (after a study has run).
+"""Rewrite the README's generated tables from the stored study data (data/studies/, after a study
+has run and `python -m tapcolumn.studies store <study>` has copied its tables there).
 
     .venv/bin/python benchmarks/readme_tables.py
 
@@ -7,16 +8,15 @@ tests/test_presets.py regenerates the same tables and fails if the README's diff
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import pandas as pd
 
-REPO = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(REPO))
+from analysis import presets
+from tapcolumn import config as cfg
 
-from analysis import presets  # noqa: E402
-from tapcolumn import config as cfg  # noqa: E402
+REPO = Path(__file__).resolve().parent.parent
+DATA = REPO / "data" / "studies"
 
 
 def replace_table(text: str, table: str) -> str:
@@ -34,9 +34,9 @@ def main() -> int:
     builtin = cfg.load_schema()["properties"]["presets"]["default"]
     readme = REPO / "README.md"
     text = readme.read_text()
-    summary = pd.read_csv(REPO / "benchmarks" / "accuracy_cost_summary.csv")
+    summary = pd.read_csv(DATA / "accuracy_cost_summary.csv")
     text = replace_table(text, presets.preset_table(summary, builtin))
-    pours = pd.read_csv(REPO / "benchmarks" / "paired_pours.csv")
+    pours = pd.read_csv(DATA / "paired_pours.csv")
     text = replace_table(text, presets.pour_table(pours, builtin))
     readme.write_text(text)
     return 0

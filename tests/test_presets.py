@@ -10,7 +10,7 @@ from analysis import presets
 from tapcolumn import config as cfg
 
 REPO = Path(__file__).resolve().parent.parent
-SUMMARY = REPO / "benchmarks" / "accuracy_cost_summary.csv"
+SUMMARY = REPO / "data" / "studies" / "accuracy_cost_summary.csv"
 
 
 def builtin_presets() -> dict:
@@ -36,7 +36,7 @@ def test_readme_preset_table_is_the_study_data():
     assert table in (REPO / "README.md").read_text(), "regenerate the README's preset table"
 
 
-POURS = REPO / "benchmarks" / "paired_pours.csv"
+POURS = REPO / "data" / "studies" / "paired_pours.csv"
 
 
 def test_readme_pour_table_is_the_study_data():
