@@ -8,6 +8,7 @@ min_version("9.0")
 configfile: "config.yaml"
 
 
+include: "workflow/rules/studies.smk"
 include: "workflow/rules/common.smk"
 include: "workflow/rules/simulate.smk"
 include: "workflow/rules/tables.smk"

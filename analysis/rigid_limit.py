@@ -48,3 +48,14 @@ def paired_bootstrap_means(
             w = weight * ran[s]
             out[s][b] = (w * filled[s]).sum() / max(w.sum(), 1)
     return out
+
+
+def stiffness_sweep(meta: pd.DataFrame, base: Mapping[str, float]) -> list[str]:
+    """The settings (meta's index) of the stiffness sweep the rigid limit is fitted over: those
+    whose every other preset knob (the columns of meta that `base` also names, Young's modulus
+    aside) has the base preset's value."""
+    keep = np.ones(len(meta), dtype=bool)
+    for key, value in base.items():
+        if key != "youngs_modulus" and key in meta:
+            keep &= np.isclose(meta[key].to_numpy(dtype=float), float(value), rtol=1e-9, atol=0)
+    return [s for s, k in zip(meta.index, keep, strict=True) if k]

@@ -1,0 +1,347 @@
+"""Summaries of the studies (tapcolumn.studies): tidy tables in, tidy tables out, no I/O.
+
+Every function reads a study's runs table: one row per (setting, cell, pour) as the studies'
+cache holds them (analysis.pour_stats.pour_record plus the run's knobs; a failed pour has a
+non-empty `failure` and no measurements). Cells are ordered by their knobs (H, N, mu, Gamma),
+settings by name, so a summary does not depend on the order the pours ran in.
+
+* pour_summary: per (setting, cell), mean phi_rigid over pours with its standard error, the
+  rigid limit phi_inf of the stiffness sweep (analysis.rigid_limit: the one fit of both accuracy
+  studies) with paired-bootstrap error bars, each setting's error against it, and the paired
+  comparison with the stiffest setting on the same pours;
+* accuracy_settings / settings_table: per setting, its error against cost, with the Pareto front;
+* engine_cells / engine_comparison: the cross-engine check (jackknife errors over pours);
+* jitter_table, cost_table, speed_table: the exploration, cost-vs-N and engine-speed tables.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+import pandas as pd
+
+from analysis import pour_stats
+from analysis.pareto import pareto_front
+from analysis.pour_stats import sem
+from analysis.rigid_limit import FIT_POINTS, paired_bootstrap_means, rigid_limit, stiffness_sweep
+
+CELL_ORDER = ("H", "N", "mu", "gamma")  # cells sort by these knobs, then by name
+N_BOOT = 1000  # bootstrap replicates of the rigid limit's error bars
+BOOT_SEED = 7
+
+
+def ran_through(runs: pd.DataFrame) -> pd.Series:
+    """True for the pours that ran to the end (no failure recorded)."""
+    if "failure" not in runs:
+        return pd.Series(True, index=runs.index)
+    return runs.failure.fillna("").astype(str) == ""
+
+
+def succeeded(runs: pd.DataFrame) -> pd.DataFrame:
+    return runs[ran_through(runs)]
+
+
+def failed(runs: pd.DataFrame) -> pd.DataFrame:
+    return runs[~ran_through(runs)]
+
+
+def cell_groups(runs: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
+    """(cell, rows) in the order of the cells' knobs."""
+    keys = [k for k in CELL_ORDER if k in runs]
+
+    def order(item: tuple[str, pd.DataFrame]) -> tuple:
+        first = item[1].iloc[0]
+        return (*(float(first[k]) for k in keys), item[0])
+
+    return sorted(runs.groupby("cell", sort=False), key=order)
+
+
+def _cell_knobs(cell: pd.DataFrame) -> dict:
+    first = cell.iloc[0]
+    return {"cell": first.cell, **{k: first[k] for k in CELL_ORDER if k in cell}}
+
+
+def _pour_extras(g: pd.DataFrame) -> dict:
+    """The chain statistics of a (setting, cell)'s pours (absent from legacy run tables)."""
+    if "kept" not in g:
+        return {}
+    return {
+        "phi_mean": float(g.phi_mean.mean()),
+        "phi_sem": sem(g.phi_mean),
+        "overlap_bias": float(np.average(g.overlap_bias, weights=g.kept)),
+        "max_settled_overlap": float(g.max_settled_overlap.max()),
+        "n_distinct": float(g.n_distinct.mean()),
+        "phi_autocorr1": float(np.nanmean([*g.phi_autocorr1, np.nan])),
+        "steps_per_tap": float(g.steps_per_tap.mean()),
+        "dt": float(g.dt.iloc[0]),
+        "e_eff_min": float(g.e_eff_min.min()),
+        "e_eff_max": float(g.e_eff_max.max()),
+    }
+
+
+def cell_summary(
+    cell: pd.DataFrame,
+    base: Mapping[str, float],
+    rng: np.random.Generator,
+    n_boot: int = N_BOOT,
+    value: str = "phi_rigid_mean",
+) -> list[dict]:
+    """Rows of one cell: each setting's mean of `value` over its pours, the paired comparison
+    with the stiffest setting of the sweep (the settings at the base preset's other knobs), and
+    each setting's error against the rigid limit fitted over the sweep."""
+    by = {s: g.set_index("seed") for s, g in cell.groupby("setting")}
+    meta = cell.drop_duplicates("setting").set_index("setting")
+    sweep = stiffness_sweep(meta.loc[list(by)], base)
+    if not sweep:
+        raise ValueError(f"cell {cell.cell.iloc[0]}: no setting at the base preset's knobs")
+    youngs = meta.loc[sweep, "youngs_modulus"].to_numpy(dtype=float)
+    reference = sweep[int(np.argmax(youngs))]  # paired differences are taken against it
+    means = np.array([by[s][value].mean() for s in sweep])
+    sems = np.array([sem(by[s][value]) for s in sweep])
+    phi_inf = rigid_limit(means, sems, youngs, FIT_POINTS)
+    boot_mean = paired_bootstrap_means({s: g[value] for s, g in by.items()}, rng, n_boot)
+    boot_inf = np.array(
+        [
+            rigid_limit(np.array([boot_mean[s][b] for s in sweep]), sems, youngs, FIT_POINTS)
+            for b in range(n_boot)
+        ]
+    )
+    rows = []
+    ref = by[reference]
+    knobs = _cell_knobs(cell)
+    for s, g in by.items():
+        row = {
+            "setting": s,
+            "youngs_modulus": meta.loc[s, "youngs_modulus"],
+            "dt_fraction": meta.loc[s, "dt_fraction"],
+            "settle_ke": meta.loc[s, "settle_ke"],
+            **knobs,
+            "pours": len(g),
+            "phi_rigid_mean": float(g[value].mean()),
+            "phi_rigid_std": float(g[value].std(ddof=1)),
+            "phi_rigid_sem": sem(g[value]),
+            "phi_inf": phi_inf,
+            "phi_inf_sem": float(boot_inf.std(ddof=1)),
+            "error_rigid": float(g[value].mean() - phi_inf),
+            "error_rigid_sem": float((boot_mean[s] - boot_inf).std(ddof=1)),
+            "cpu_per_tap": float(g.cpu_per_tap.mean()),
+        }
+        common = g.index.intersection(ref.index)
+        diff = g[value][common] - ref[value][common]
+        row["reference"] = reference
+        row["paired_pours"] = len(common)
+        row["paired_diff"] = float(diff.mean())
+        row["paired_diff_sem"] = sem(diff) if s != reference else 0.0
+        gaps = "gap_code_last" if "gap_code_last" in g else "gap_code"
+        row["gap_sequence_differs"] = float((g[gaps][common] != ref[gaps][common]).mean())
+        extras = _pour_extras(g)
+        if extras:
+            extras["error"] = extras["phi_mean"] - phi_inf
+        rows.append(row | extras)
+    return rows
+
+
+def pour_summary(
+    runs: pd.DataFrame,
+    base: Mapping[str, float],
+    n_boot: int = N_BOOT,
+    rng_seed: int = BOOT_SEED,
+    value: str = "phi_rigid_mean",
+) -> pd.DataFrame:
+    """cell_summary of every cell over the pours that ran; failed pours are counted per row."""
+    rng = np.random.default_rng(rng_seed)
+    rows = []
+    for _, cell in cell_groups(succeeded(runs)):
+        rows += cell_summary(cell, base, rng, n_boot, value)
+    table = pd.DataFrame(rows)
+    counts = failed(runs).groupby(["setting", "cell"]).size().rename("failed_pours")
+    table = table.merge(counts.reset_index(), on=["setting", "cell"], how="left")
+    table["failed_pours"] = table.failed_pours.fillna(0).astype(int)
+    return table
+
+
+def accuracy_settings(table: pd.DataFrame) -> pd.DataFrame:
+    """One row per setting of the accuracy-cost grid: mean |error| over its cells against the
+    rigid limit (measured phi and phi_rigid), the worst one, the overlap bias, the mean s.e.,
+    the cost, the largest settled overlap, the effective restitution range, the Pareto front."""
+    summary = (
+        table.assign(abs_error=table.error.abs(), abs_error_rigid=table.error_rigid.abs())
+        .groupby(["setting", "youngs_modulus", "dt_fraction", "settle_ke"], as_index=False)
+        .agg(
+            abs_error=("abs_error", "mean"),
+            abs_error_rigid=("abs_error_rigid", "mean"),
+            max_abs_error=("abs_error", "max"),
+            overlap_bias=("overlap_bias", "mean"),
+            phi_sem=("phi_rigid_sem", "mean"),
+            cpu_per_tap=("cpu_per_tap", "mean"),
+            max_settled_overlap=("max_settled_overlap", "max"),
+            e_eff_min=("e_eff_min", "min"),
+            e_eff_max=("e_eff_max", "max"),
+        )
+    )
+    summary["pareto"] = pareto_front(summary.cpu_per_tap, summary.abs_error)
+    return summary
+
+
+def settings_table(summary: pd.DataFrame) -> pd.DataFrame:
+    """One row per setting of the many-pour study: its worst |error against the rigid limit| over
+    the cells (with that cell's error bar), its CPU per tap averaged over the cells every setting
+    ran (so that the costs compare), and whether it is on the Pareto front."""
+    worst = summary.loc[summary.error_rigid.abs().groupby(summary.setting).idxmax()]
+    cells = ["H", "mu", "gamma"]
+    ran = summary.groupby(cells).setting.nunique() == summary.setting.nunique()
+    common = summary.set_index(cells).loc[ran[ran].index].reset_index()
+    cost = common.groupby("setting").cpu_per_tap.mean()
+    table = pd.DataFrame(
+        {
+            "setting": worst.setting.to_numpy(),
+            "youngs_modulus": worst.youngs_modulus.to_numpy(),
+            "dt_fraction": worst.dt_fraction.to_numpy(),
+            "worst_abs_error": worst.error_rigid.abs().to_numpy(),
+            "worst_error_sem": worst.error_rigid_sem.to_numpy(),
+            "worst_cell": [f"H={r.H:g} mu={r.mu:g} G={r.gamma:g}" for r in worst.itertuples()],
+            "cpu_per_tap": cost[worst.setting].to_numpy(),
+        }
+    )
+    table["pareto"] = pareto_front(table.cpu_per_tap, table.worst_abs_error)
+    return table.sort_values("cpu_per_tap").reset_index(drop=True)
+
+
+def engine_cells(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per (setting, cell): mean phi and sigma_V^2 = var(V) (ddof 1) over every kept tap of its
+    pours, each with its jackknife standard error over pours (leave one pour out), distinct
+    packings, failed (stalled) pours and CPU seconds per kept tap."""
+    rows = []
+    pairs = [(s, g) for _, cell in cell_groups(runs) for s, g in cell.groupby("setting")]
+    for setting, g in pairs:
+        ok = succeeded(g).reset_index(drop=True)
+        first = g.iloc[0]
+        rows.append(
+            {
+                "setting": setting,
+                **_cell_knobs(g),
+                "engine": first.engine,
+                "preset": first.preset,
+                "dt": first.dt,
+                "restitution_input": first.restitution_input,
+                "n": int(ok.kept.sum()),
+                "pours": len(ok),
+                "phi_mean": pour_stats.pooled_mean(ok, "phi"),
+                "phi_se": pour_stats.jackknife_se(ok, lambda t: pour_stats.pooled_mean(t, "phi")),
+                "V_var": pour_stats.pooled_var(ok, "V"),
+                "V_var_se": pour_stats.jackknife_se(ok, lambda t: pour_stats.pooled_var(t, "V")),
+                "n_distinct": pour_stats.distinct_packings(ok),
+                "stalls": len(g) - len(ok),
+                "cpu_per_tap": float(np.average(ok.cpu_per_tap_kept, weights=ok.kept)),
+                "wall_seconds": float(g.wall_seconds.sum()),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def engine_comparison(rows: pd.DataFrame, a: str = "liggghts", b: str = "lammps") -> pd.DataFrame:
+    """One row per cell: engines a and b side by side and their difference b - a in s.e."""
+    keys = ["H", "mu", "N", "gamma"]
+    first = rows[rows.engine == a].set_index(keys)
+    second = rows[rows.engine == b].set_index(keys)
+    out = pd.DataFrame(index=first.index)
+    for col in ("phi_mean", "phi_se", "V_var", "V_var_se", "stalls", "cpu_per_tap"):
+        out[f"{col}_{a}"] = first[col]
+        out[f"{col}_{b}"] = second[col]
+    out["dphi"] = second.phi_mean - first.phi_mean
+    out["dphi_se"] = np.hypot(second.phi_se, first.phi_se)
+    out["dphi_z"] = out.dphi / out.dphi_se
+    out["dVvar"] = second.V_var - first.V_var
+    out["dVvar_z"] = out.dVvar / np.hypot(second.V_var_se, first.V_var_se)
+    return out.reset_index()
+
+
+def jitter_table(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per (friction, jitter eps): whether jittered taps make a chain explore by itself —
+    distinct packings per chain, lag-1 autocorrelation of phi_rigid within chains, the share
+    of phi_rigid's variance within chains, and the mean over pours with its s.e."""
+    rows = []
+    ok = succeeded(runs)
+    for (mu, eps), g in ok.groupby(["mu", "gamma_jitter"]):
+        rows.append(
+            {
+                "mu": mu,
+                "eps": eps,
+                "pours": len(g),
+                "taps_per_pour": int(g.kept.iloc[0]),
+                "distinct_packings": float(g.n_distinct.mean()),
+                "phi_autocorr1": float(np.nanmean([*g.phi_rigid_autocorr1, np.nan])),
+                "within_chain_share": pour_stats.within_share(g, "phi_rigid"),
+                "phi_mean": pour_stats.pooled_mean(g, "phi_rigid"),
+                "phi_sem_pours": sem(g.phi_rigid_mean),
+            }
+        )
+    return pd.DataFrame(rows).sort_values(["mu", "eps"], ascending=[False, True], ignore_index=True)
+
+
+def cost_table(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per (friction, N): CPU seconds and steps per tap and microseconds per disk-step; a pour
+    that failed (e.g. did not settle within the budget) is reported by its failure, not timed."""
+    rows = []
+    for r in runs.sort_values(["mu", "N"], ascending=[False, True]).itertuples():
+        failure = "" if pd.isna(r.failure) else str(r.failure)
+        if failure:
+            rows.append({"mu": r.mu, "N": int(r.N), "status": failure.split(": ")[-1][:60]})
+            continue
+        rows.append(
+            {
+                "mu": r.mu,
+                "N": int(r.N),
+                "status": "ok",
+                "cpu_s_per_tap": r.cpu_per_tap,
+                "steps_per_tap": r.steps_per_tap,
+                "us_per_disk_step": 1e6 * r.cpu_per_tap / (r.steps_per_tap * r.N),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def cost_exponents(table: pd.DataFrame) -> dict[float, float]:
+    """Per friction: the exponent a of cost ~ N^a, a log-log fit over the timed sizes."""
+    out = {}
+    ok = table[table.status == "ok"]
+    for mu, grp in ok.groupby("mu"):
+        if len(grp) >= 2:
+            out[float(mu)] = float(np.polyfit(np.log(grp.N), np.log(grp.cpu_s_per_tap), 1)[0])
+    return out
+
+
+def speed_table(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per (preset, friction, Gamma), over the measured taps (the warm-up tap dropped): steps per
+    tap, engine CPU seconds per tap (mean, min, max), steps per CPU second, settling time, phi,
+    and the engine's CPU over wall time (about 1: it had a core to itself)."""
+    rows = []
+    ok = succeeded(runs)
+    presets = list(dict.fromkeys(ok.setting))  # in the study's order, not alphabetical
+    for (setting, mu, gamma), g in ok.groupby(["setting", "mu", "gamma"]):
+        rows.append(
+            {
+                "preset": setting,
+                "mu": mu,
+                "gamma": gamma,
+                "dt": float(g.dt.iloc[0]),
+                "taps": int(g.kept.sum()),
+                "steps_per_tap": float(np.average(g.steps_per_tap_kept, weights=g.kept)),
+                "cpu_s_per_tap": float(np.average(g.cpu_per_tap_kept, weights=g.kept)),
+                "cpu_s_min": float(g.cpu_kept_min.min()),
+                "cpu_s_max": float(g.cpu_kept_max.max()),
+                "steps_per_cpu_s": float(
+                    (g.steps_per_tap_kept * g.kept).sum() / (g.cpu_per_tap_kept * g.kept).sum()
+                ),
+                "settle_time": float(np.average(g.settle_time_kept, weights=g.kept)),
+                "phi": pour_stats.pooled_mean(g, "phi"),
+                "cpu_over_wall": float(g.engine_cpu_seconds.sum() / g.wall_seconds.sum()),
+            }
+        )
+    table = pd.DataFrame(rows)
+    if table.empty:
+        return table
+    rank = table.preset.map({p: i for i, p in enumerate(presets)})
+    order = np.lexsort((table.gamma, -table.mu, rank))
+    return table.iloc[order].reset_index(drop=True)

@@ -1,0 +1,136 @@
+# The long studies (issue 14): `snakemake <study> --cores N` (or --profile workflow/profiles/slurm).
+# Every key is described in workflow/schemas/studies.schema.yaml. A study is settings x cells x
+# pours; each (setting, cell) is one job that runs fresh pours through the workflow's runner and
+# caches one row per pour under results/studies/<study>/cache/, so a stopped study resumes.
+# Preset knobs go on top of the base config's preset (`fast` unless a setting says otherwise).
+studies:
+  # What accuracy costs: stiffness, time step and settling threshold against the error of mean phi
+  # (against the rigid limit of the stiffness sweep) and CPU per tap. ~25 min on one core.
+  accuracy_cost:
+    description: >
+      Error of mean phi against the rigid limit (weighted fit in E^(-2/5) over the three stiffest
+      settings at dt = 0.05 t_c, settle KE 1e-8) against CPU per tap, 3 pours per cell.
+    taps: 4
+    transient: 1
+    settings:
+      E3e+06_dt0.05_ke1e-08: {youngs_modulus: 3.0e+6}
+      E1e+07_dt0.05_ke1e-08: {youngs_modulus: 1.0e+7}
+      E3e+07_dt0.05_ke1e-08: {youngs_modulus: 3.0e+7}
+      E1e+08_dt0.05_ke1e-08: {youngs_modulus: 1.0e+8}
+      E4e+08_dt0.05_ke1e-08: {youngs_modulus: 4.0e+8}
+      E1e+08_dt0.02_ke1e-08: {youngs_modulus: 1.0e+8, dt_fraction: 0.02}
+      E1e+08_dt0.1_ke1e-08: {youngs_modulus: 1.0e+8, dt_fraction: 0.1}
+      E1e+08_dt0.05_ke1e-06: {youngs_modulus: 1.0e+8, settle_ke: 1.0e-6}
+      E1e+08_dt0.05_ke1e-10: {youngs_modulus: 1.0e+8, settle_ke: 1.0e-10}
+    cells:
+      - {H: [1.846, 1.28], mu: [0.5, 1.0e-5], gamma: [3.0, 10.0]}
+    pours: {first_seed: 101, count: 3}
+    resources: {runtime: 60}
+
+  # Mean phi to a standard error of 0.002 over independent pours (issue 6); pour p is the same
+  # pour at every setting, so settings compare pour by pour. Hours per cell at H = 1.846.
+  paired_pours:
+    description: >
+      Pours added in rounds of 20 until the s.e. of mean phi_rigid (last of 3 taps) is <= 0.002;
+      the rigid limit is fitted through E = 1.6e9, four times the accurate preset's stiffness.
+    taps: 3
+    transient: 2
+    settings:
+      E1e+07_dt0.05: {youngs_modulus: 1.0e+7}
+      E1e+08_dt0.05: {youngs_modulus: 1.0e+8}
+      E4e+08_dt0.05: {youngs_modulus: 4.0e+8}
+      E1.6e+09_dt0.05: {youngs_modulus: 1.6e+9}
+      # levers measured at the wide channel only, on fewer pours
+      E4e+08_dt0.1:
+        youngs_modulus: 4.0e+8
+        dt_fraction: 0.1
+        only: {H: [1.846]}
+        pours: {min: 16, max: 16}
+      E4e+08_dt0.05_ke1e-06:
+        youngs_modulus: 4.0e+8
+        settle_ke: 1.0e-6
+        only: {H: [1.846]}
+        pours: {max: 40}
+    cells:
+      - {H: [1.846, 1.28], mu: [0.5, 1.0e-5], gamma: [3.0, 10.0]}
+    pours: {first_seed: 1001, target_sem: 0.002, of: phi_rigid_mean, min: 20, max: 1000, round: 20}
+    failures: {allowed: 1000}
+    resources: {runtime: 720}
+
+  # LIGGGHTS and LAMMPS tapping the same scenes under the same preset (same seeds, same decks).
+  cross_engine:
+    description: >
+      Mean phi and sigma_V^2 of both engines per (H, mu, Gamma), jackknife errors over 5 pours of
+      8 kept taps; a pour that stalls (a frictional disk rolling forever) is replaced.
+    gamma_max: 10.0
+    taps: 11
+    transient: 3
+    defaults: {N: 12, disk_mass: 1.0}
+    settings:
+      liggghts: {engine: liggghts}
+      lammps: {engine: lammps}
+    cells:
+      - {H: [1.846, 1.28], mu: [0.5, 1.0e-5], gamma: [2.0, 5.0, 10.0]}
+    pours: {first_seed: 1, seed_step: 1000, count: 5}
+    failures: {allowed: 5, replace: true}
+
+  # The ablation of the cross-engine check where the engines differ most: frictionless side walls
+  # and base, disk-disk friction kept. Needs the decks' wall_mu knob.
+  cross_engine_walls:
+    description: Both engines at H = 1.28, mu = 0.5, Gamma = 10 with wall_mu = 0.
+    gamma_max: 10.0
+    taps: 11
+    transient: 3
+    defaults: {N: 12, disk_mass: 1.0, wall_mu: 0.0}
+    settings:
+      liggghts: {engine: liggghts}
+      lammps: {engine: lammps}
+    cells:
+      - {H: 1.28, mu: 0.5, gamma: 10.0}
+    pours: {first_seed: 1, seed_step: 1000, count: 5}
+    failures: {allowed: 5, replace: true}
+
+  # Does tap-intensity jitter make deterministic taps explore? Gamma (1 + eps xi), xi ~ N(0, 1).
+  jitter_exploration:
+    description: >
+      Distinct packings, lag-1 autocorrelation and the within-chain share of phi_rigid's variance
+      per (mu, eps) over 8 pours of 18 kept taps (the same pours for every eps).
+    taps: 20
+    transient: 2
+    defaults: {H: 1.846, gamma: 5.0}
+    settings:
+      eps0: {gamma_jitter: 0.0}
+      eps0.1: {gamma_jitter: 0.1}
+      eps0.3: {gamma_jitter: 0.3}
+    cells:
+      - {mu: [0.5, 1.0e-5]}
+    pours: {first_seed: 3, count: 8}
+
+  # Cost per tap against column size N (unit disk mass): does it grow linearly?
+  cost_vs_n:
+    description: CPU seconds per tap at H = 1.846, Gamma = 5, N = 12-96, fast preset.
+    taps: 3
+    defaults: {H: 1.846, gamma: 5.0, disk_mass: 1.0}
+    settings:
+      fast: {preset: fast}
+    cells:
+      - {mu: [0.5, 1.0e-5], N: [12, 24, 48, 96]}
+    pours: {first_seed: 5, count: 1}
+    # a heavy frictionless column may not settle within the budget: reported, not timed
+    failures: {allowed: 1}
+
+  # Engine speed per accuracy preset (`make bench`): steps and CPU seconds per tap.
+  engine_speed:
+    description: >
+      H = 1.846, N = 24 (disk mass 1), per preset, mu and Gamma one fresh pour, one warm-up tap
+      and 4 measured taps; the production time step (Gamma_max = 20).
+    taps: 5
+    transient: 1
+    defaults: {H: 1.846, N: 24, disk_mass: 1.0}
+    settings:
+      fast: {preset: fast}
+      standard: {preset: standard}
+      accurate: {preset: accurate}
+    cells:
+      - {mu: [0.5, 1.0e-5], gamma: [1.0, 5.0, 20.0]}
+    pours: {first_seed: 1, count: 1}

@@ -1,0 +1,205 @@
+"""The studies' cache: one CSV row per (study, setting, cell, pour), appended as each pour ends.
+
+Each (setting, cell) has its own file, results/studies/<study>/cache/<setting>/<cell>.csv,
+written by that cell's job only (no two writers share a file, on one machine or a cluster's
+shared file system). A row is appended in one write and flushed to disk before the next pour
+starts, so a kill loses at most the pour that was running; a last line cut short by a kill is
+dropped by `repair` before anything is appended. Every row carries the fingerprint of the physics
+that made it (CellSpec.fingerprint): a cache made under other knobs is refused, not mixed in.
+Floats are written with repr (shortest round trip), so a row reads back bit for bit.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from analysis.pour_stats import MOMENTS
+from tapcolumn.studies.spec import CellSpec, StudyError, name_of
+
+KEYS = ["study", "setting", "cell", "seed", "fingerprint"]
+# the run's knobs, resolved (preset knobs from the preset, N and restitution from the deck)
+KNOBS = [
+    "engine",
+    "preset",
+    "youngs_modulus",
+    "dt_fraction",
+    "settle_ke",
+    "settle_check_steps",
+    "settle_budget",
+    "sleep_after",
+    "sleep_time",
+    "sleep_ke",
+    "H",
+    "N",
+    "mu",
+    "wall_mu",
+    "restitution",
+    "tap",
+    "sine_frequency",
+    "gamma",
+    "gamma_jitter",
+    "disk_mass",
+]
+FACTS = ["scene", "dt", "restitution_input", "e_eff_min", "e_eff_max", "taps", "transient"]
+MEASURED = [
+    "kept",
+    *(f"{c}_{s}" for c in MOMENTS for s in ("mean", "m2")),
+    "phi_autocorr1",
+    "phi_rigid_autocorr1",
+    "overlap_bias",
+    "max_settled_overlap",
+    "n_distinct",
+    "packings",
+    "phi_last",
+    "phi_rigid_last",
+    "gap_code_last",
+    "cpu_per_tap",
+    "steps_per_tap",
+    "cpu_per_tap_kept",
+    "cpu_kept_min",
+    "cpu_kept_max",
+    "steps_per_tap_kept",
+    "settle_time_kept",
+    "sleeps",
+]
+TIMING = ["wall_seconds", "engine_cpu_seconds", "host", "load_start"]
+COLUMNS = [*KEYS, *KNOBS, *FACTS, "failure", *MEASURED, *TIMING]
+TEXT = {
+    "study",
+    "setting",
+    "cell",
+    "fingerprint",
+    "engine",
+    "preset",
+    "tap",
+    "scene",
+    "failure",
+    "packings",
+    "gap_code_last",
+    "host",
+}
+
+
+def _cell(value: Any) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return ""
+    if isinstance(value, bool):
+        return str(value)
+    if isinstance(value, float):
+        return repr(value)
+    return " ".join(str(value).split()) if isinstance(value, str) else str(value)
+
+
+def _header() -> str:
+    return ",".join(COLUMNS) + "\n"
+
+
+def repair(path: Path) -> int:
+    """Cut a last line left unfinished by a kill; the number of bytes cut (0: file sound)."""
+    if not path.is_file():
+        return 0
+    data = path.read_bytes()
+    if not data or data.endswith(b"\n"):
+        return 0
+    keep = data.rfind(b"\n") + 1
+    with open(path, "r+b") as fh:
+        fh.truncate(keep)
+    return len(data) - keep
+
+
+def append_row(path: Path, row: Mapping[str, Any]) -> None:
+    """Append one row (unknown keys refused, missing ones empty), flushed to disk."""
+    extra = sorted(set(row) - set(COLUMNS))
+    if extra:
+        raise StudyError(f"{path}: row has keys the cache does not know: {', '.join(extra)}")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow([_cell(row.get(c)) for c in COLUMNS])
+    fresh = not path.exists() or path.stat().st_size == 0
+    with open(path, "a") as fh:
+        fh.write((_header() if fresh else "") + buf.getvalue())
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def read_table(path: Path) -> pd.DataFrame:
+    """A cache or runs CSV as a table (text columns as text, empty failures as "")."""
+    table = pd.read_csv(path, dtype={c: str for c in TEXT}, keep_default_na=False, na_values=[""])
+    for col in TEXT & set(table.columns):
+        table[col] = table[col].fillna("")
+    return table
+
+
+def read_rows(path: Path, spec: CellSpec) -> pd.DataFrame:
+    """The cached rows of spec's (setting, cell); StudyError when they were made by other physics
+    or another version of the cache, naming the file and what differs."""
+    if not path.is_file() or path.stat().st_size == 0:
+        return pd.DataFrame(columns=COLUMNS)
+    header = path.open().readline()
+    if header != _header():
+        raise StudyError(
+            f"{path}: cache columns differ from this version's (move the file away to start over)"
+        )
+    rows = read_table(path)
+    rows = rows[rows.setting.astype(str) == spec.setting]
+    stale = rows[rows.fingerprint != spec.fingerprint()]
+    if len(stale):
+        first = stale.iloc[0]
+        differ = [
+            k
+            for k in KNOBS
+            if k in spec.knobs and _cell(spec.knobs[k]) != _cell(first[k]) and k != "preset"
+        ]
+        what = f" ({', '.join(differ)} changed)" if differ else ""
+        raise StudyError(
+            f"{path}: {len(stale)} cached pours were made with other knobs, taps or base "
+            f"config{what}; rename the setting or move the cache away"
+        )
+    return rows.reset_index(drop=True)
+
+
+def collect(paths: Iterable[Path]) -> pd.DataFrame:
+    """The rows of every cell (its job's parquet output), one table in the order given."""
+    frames = [pd.read_parquet(p) for p in paths]
+    if not frames:
+        return pd.DataFrame(columns=COLUMNS)
+    return pd.concat(frames, ignore_index=True).reindex(columns=COLUMNS)
+
+
+def write_rows(rows: pd.DataFrame, path: Path) -> None:
+    """A cell's selected rows as its job's output (parquet, all columns, typed)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    table = rows.reindex(columns=COLUMNS)
+    for col in TEXT:
+        table[col] = table[col].fillna("").astype(str)
+    table.to_parquet(path, index=False)
+
+
+LEGACY = {"phi_rigid": "phi_rigid_mean", "phi": "phi_mean", "gap_code": "gap_code_last"}
+
+
+def from_legacy(runs: pd.DataFrame, study: str = "paired_pours") -> pd.DataFrame:
+    """The run table of benchmarks/paired_pours.py (one row per pour: the last of its taps'
+    phi_rigid, phi and gap code) in the cache's columns: one kept tap per pour, so its mean is
+    that tap's value and its M2 is 0. Columns the old table did not have stay empty."""
+    out = runs.rename(columns=LEGACY).copy()
+    out["study"] = study
+    out["cell"] = [
+        name_of({"H": h, "mu": mu, "gamma": g})
+        for h, mu, g in zip(out.H, out.mu, out.gamma, strict=True)
+    ]
+    out["kept"] = 1
+    out["phi_rigid_last"] = out.phi_rigid_mean
+    out["phi_last"] = out.phi_mean
+    out["phi_rigid_m2"] = 0.0
+    out["phi_m2"] = 0.0
+    out["failure"] = out.failure.fillna("").astype(str)
+    return out.reindex(columns=COLUMNS)

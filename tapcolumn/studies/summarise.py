@@ -1,0 +1,260 @@
+"""Each study target's tables, text and plot, written from its runs table (no engine).
+
+The numbers come from analysis.studies (pure functions of the runs); this module only reads
+the runs, writes the files a target promises (OUTPUTS, which workflow/rules/studies.smk also
+reads) and formats the markdown. `store` copies a finished study's tables to data/studies/, the
+repository's one folder of stored study data (what the docs' tables and tests read).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import platform
+import shutil
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from analysis import studies as stats
+from tapcolumn.studies.spec import REPO, STUDIES_DIR
+
+DATA_DIR = REPO / "data" / "studies"
+
+OUTPUTS = {
+    "accuracy_cost": [
+        "accuracy_cost.csv",
+        "accuracy_cost_summary.csv",
+        "accuracy_cost.md",
+        "accuracy_cost.png",
+    ],
+    "paired_pours": [
+        "paired_pours.csv",
+        "paired_pours_settings.csv",
+        "paired_pours.md",
+        "paired_pours.png",
+    ],
+    "cross_engine": [
+        "cross_engine.csv",
+        "cross_engine_chains.csv",
+        "cross_engine_ablation.csv",
+        "cross_engine.md",
+        "cross_engine.png",
+    ],
+    "jitter_exploration": ["jitter_exploration.csv", "jitter_exploration.md"],
+    "cost_vs_n": ["cost_vs_n.csv", "cost_vs_n.md"],
+    "engine_speed": ["engine_speed.csv", "engine_speed.md"],
+}
+# the studies whose runs each target summarises (cross_engine: the check and its ablation)
+STUDIES = {name: [name] for name in OUTPUTS}
+STUDIES["cross_engine"] = ["cross_engine", "cross_engine_walls"]
+# what `store` copies to data/studies/ (results file -> stored name)
+STORED = {
+    "accuracy_cost": {"accuracy_cost.csv": "accuracy_cost.csv", "accuracy_cost_summary.csv": None},
+    "paired_pours": {
+        "runs.csv": "paired_pours_runs.csv",
+        "paired_pours.csv": None,
+        "paired_pours_settings.csv": None,
+    },
+    "cross_engine": {"cross_engine.md": None},
+    "jitter_exploration": {"jitter_exploration.csv": None},
+}
+
+
+def _md(table: pd.DataFrame, floatfmt: str = ".4g") -> str:
+    return table.to_markdown(index=False, floatfmt=floatfmt) + "\n"
+
+
+def accuracy_cost(runs: pd.DataFrame, record: Mapping[str, Any], out: Path) -> None:
+    """Per (setting, cell) the error against the rigid limit; per setting its mean over cells."""
+    from analysis.figures.error_vs_cost import error_vs_cost
+
+    table = stats.pour_summary(runs, record["base_preset"])
+    summary = stats.accuracy_settings(table)
+    table.to_csv(out / "accuracy_cost.csv", index=False)
+    summary.to_csv(out / "accuracy_cost_summary.csv", index=False)
+    (out / "accuracy_cost.md").write_text(_md(summary.sort_values("cpu_per_tap")))
+    error_vs_cost(
+        summary.cpu_per_tap,
+        summary.abs_error,
+        summary.pareto,
+        summary.setting,
+        out / "accuracy_cost.png",
+        xlabel="engine seconds per tap",
+        ylabel=r"mean $|\phi - \phi_\infty|$ over scenes and $\Gamma$",
+    )
+
+
+def paired_pours(runs: pd.DataFrame, record: Mapping[str, Any], out: Path) -> None:
+    """Per (setting, cell) the many-pour mean, paired differences and error; per setting the
+    worst error against cost with the Pareto front."""
+    from analysis.figures.error_vs_cost import error_vs_cost
+
+    summary = stats.pour_summary(runs, record["base_preset"])
+    front = stats.settings_table(summary)
+    summary.to_csv(out / "paired_pours.csv", index=False)
+    front.to_csv(out / "paired_pours_settings.csv", index=False)
+    (out / "paired_pours.md").write_text(_md(summary))
+    error_vs_cost(
+        front.cpu_per_tap,
+        front.worst_abs_error,
+        front.pareto,
+        front.setting,
+        out / "paired_pours.png",
+        xlabel="engine seconds per tap (mean over cells)",
+        ylabel=r"worst $|\phi_\mathrm{rigid} - \phi_\infty|$ over $H$, $\mu$, $\Gamma$",
+        error_bars=front.worst_error_sem.tolist(),
+    )
+
+
+COMPARED = [
+    "H",
+    "mu",
+    "N",
+    "gamma",
+    "phi_mean_liggghts",
+    "phi_se_liggghts",
+    "phi_mean_lammps",
+    "phi_se_lammps",
+    "dphi",
+    "dphi_z",
+    "V_var_liggghts",
+    "V_var_se_liggghts",
+    "V_var_lammps",
+    "V_var_se_lammps",
+    "dVvar_z",
+    "stalls_liggghts",
+    "stalls_lammps",
+    "cpu_per_tap_liggghts",
+    "cpu_per_tap_lammps",
+]
+
+
+def _first_cell(record: Mapping[str, Any]) -> Mapping[str, Any]:
+    return record["cells"][0]
+
+
+def cross_engine(
+    runs: pd.DataFrame,
+    record: Mapping[str, Any],
+    out: Path,
+    walls: pd.DataFrame | None = None,
+    walls_record: Mapping[str, Any] | None = None,
+) -> None:
+    """Both engines per cell side by side (difference in s.e.), and the ablation with
+    frictionless walls and base (study cross_engine_walls)."""
+    from analysis.figures.cross_engine import cross_engine as plot
+
+    rows = stats.engine_cells(runs)
+    table = stats.engine_comparison(rows)
+    rows.to_csv(out / "cross_engine_chains.csv", index=False)
+    table.to_csv(out / "cross_engine.csv", index=False)
+    cell = _first_cell(record)
+    kept = cell["taps"] - cell["transient"]
+    pours = cell["pours"]["count"] if cell["pours"]["count"] else "adaptive"
+    mass = runs.disk_mass.iloc[0]
+    md = (
+        f"# Cross-engine check\n\npreset {cell['knobs']['preset']}, N = {int(rows.N.iloc[0])} "
+        f"(disk mass {mass:g}), {pours} pours x {kept} kept taps after {cell['transient']} "
+        f"transient taps per pour, dt = {rows.dt.iloc[0]:.4g} (set by Gamma_max = "
+        f"{cell['gamma_max']:g}); total {runs.wall_seconds.sum():.0f} s of engine runs (wall). "
+        "dphi = LAMMPS - LIGGGHTS, dphi_z = dphi / SE; dVvar_z likewise for sigma_V^2.\n\n"
+    )
+    md += table[COMPARED].to_markdown(index=False, floatfmt=".4g") + "\n"
+    ablation = stats.engine_cells(walls) if walls is not None and len(walls) else pd.DataFrame()
+    ablation.to_csv(out / "cross_engine_ablation.csv", index=False)
+    if len(ablation):
+        for (h, mu, gamma), g in ablation.groupby(["H", "mu", "gamma"]):
+            by = g.set_index("engine")
+            if not {"liggghts", "lammps"} <= set(by.index):
+                continue
+            lig, lmp = by.loc["liggghts"], by.loc["lammps"]
+            z = (lmp.phi_mean - lig.phi_mean) / math.hypot(lmp.phi_se, lig.phi_se)
+            md += (
+                f"\nAblation, H = {h:g}, mu = {mu:g}, Gamma = {gamma:g} with frictionless walls "
+                f"and base (disk-disk friction kept): LIGGGHTS {lig.phi_mean:.4f} +- "
+                f"{lig.phi_se:.4f}, LAMMPS {lmp.phi_mean:.4f} +- {lmp.phi_se:.4f} "
+                f"(dphi_z = {z:.2f}).\n"
+            )
+    (out / "cross_engine.md").write_text(md)
+    plot(rows, out / "cross_engine.png")
+
+
+def jitter_exploration(runs: pd.DataFrame, record: Mapping[str, Any], out: Path) -> None:
+    table = stats.jitter_table(runs)
+    table.to_csv(out / "jitter_exploration.csv", index=False)
+    (out / "jitter_exploration.md").write_text(_md(table))
+
+
+def cost_vs_n(runs: pd.DataFrame, record: Mapping[str, Any], out: Path) -> None:
+    table = stats.cost_table(runs)
+    table.to_csv(out / "cost_vs_n.csv", index=False)
+    slopes = stats.cost_exponents(table)
+    lines = "".join(f"\nmu = {mu:g}: cost ~ N^{a:.2f}" for mu, a in slopes.items())
+    (out / "cost_vs_n.md").write_text(_md(table) + (lines + "\n" if lines else ""))
+
+
+def engine_speed(runs: pd.DataFrame, record: Mapping[str, Any], out: Path) -> None:
+    from tapcolumn.studies.run import engine_version
+
+    table = stats.speed_table(runs)
+    table.to_csv(out / "engine_speed.csv", index=False)
+    cell = _first_cell(record)
+    knobs = cell["knobs"]
+    kept = cell["taps"] - cell["transient"]
+    hosts = ", ".join(sorted(set(runs.host.astype(str))))
+    load = runs.load_start.astype(float)
+    lines = [
+        "# Engine speed per tap",
+        "",
+        f"H = {knobs['H']}, N = {int(runs.N.iloc[0])} (disk mass {runs.disk_mass.iloc[0]:g}), "
+        f"{kept} measured taps after {cell['transient']} warm-up tap(s) from a fresh pour, per "
+        f"(preset, mu, Gamma). dt is the production one (set by Gamma = {cell['gamma_max']:g}).",
+        "CPU s/tap: the engine process's CPU time per tap as the runner records it "
+        "(taps.parquet's cpu_seconds); cpu/wall about 1 means the engine had a core to itself.",
+        "",
+        f"Run on {hosts} ({os.cpu_count()} cores here, load average at the start of the runs "
+        f"{load.min():.2f}-{load.max():.2f}), {engine_version(knobs['engine'])}; Python "
+        f"{platform.python_version()}. The cores may be shared with other jobs, so timings may "
+        "be inflated where cpu/wall < 1.",
+        "",
+        "| preset | mu | Gamma | dt | steps/tap | CPU s/tap (min-max) | steps/CPU s "
+        "| settle time | phi | cpu/wall |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in table.itertuples():
+        lines.append(
+            f"| {r.preset} | {r.mu:g} | {r.gamma:g} | {r.dt:.4g} | {r.steps_per_tap:,.0f} "
+            f"| {r.cpu_s_per_tap:.3f} ({r.cpu_s_min:.3f}-{r.cpu_s_max:.3f}) "
+            f"| {r.steps_per_cpu_s:,.0f} | {r.settle_time:.2f} | {r.phi:.4f} "
+            f"| {r.cpu_over_wall:.2f} |"
+        )
+    (out / "engine_speed.md").write_text("\n".join(lines) + "\n")
+
+
+SUMMARIES = {
+    "accuracy_cost": accuracy_cost,
+    "paired_pours": paired_pours,
+    "cross_engine": cross_engine,
+    "jitter_exploration": jitter_exploration,
+    "cost_vs_n": cost_vs_n,
+    "engine_speed": engine_speed,
+}
+
+
+def store(target: str, results: Path = Path(STUDIES_DIR), data: Path = DATA_DIR) -> list[Path]:
+    """Copy a finished target's stored tables to data/studies/ (the same names as before)."""
+    if target not in STORED:
+        raise KeyError(f"study {target!r} stores no tables (stored: {', '.join(STORED)})")
+    data.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, stored in STORED[target].items():
+        source = results / target / name
+        if not source.is_file():
+            raise FileNotFoundError(f"{source}: missing; run `snakemake {target}` first")
+        dest = data / (stored or name)
+        shutil.copyfile(source, dest)
+        written.append(dest)
+    return written
