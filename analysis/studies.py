@@ -48,7 +48,7 @@ def failed(runs: pd.DataFrame) -> pd.DataFrame:
 
 def cell_groups(runs: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
     """(cell, rows) in the order of the cells' knobs."""
-    keys = [k for k in CELL_ORDER if k in runs]
+    keys = [k for k in CELL_ORDER if k in runs and runs[k].notna().all()]
 
     def order(item: tuple[str, pd.DataFrame]) -> tuple:
         first = item[1].iloc[0]
@@ -59,12 +59,15 @@ def cell_groups(runs: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
 
 def _cell_knobs(cell: pd.DataFrame) -> dict:
     first = cell.iloc[0]
-    return {"cell": first.cell, **{k: first[k] for k in CELL_ORDER if k in cell}}
+    return {
+        "cell": first.cell,
+        **{k: first[k] for k in CELL_ORDER if k in cell and cell[k].notna().all()},
+    }
 
 
 def _pour_extras(g: pd.DataFrame) -> dict:
     """The chain statistics of a (setting, cell)'s pours (absent from legacy run tables)."""
-    if "kept" not in g:
+    if "overlap_bias" not in g or g.overlap_bias.isna().all():
         return {}
     return {
         "phi_mean": float(g.phi_mean.mean()),

@@ -201,5 +201,5 @@ def from_legacy(runs: pd.DataFrame, study: str = "paired_pours") -> pd.DataFrame
     out["phi_last"] = out.phi_mean
     out["phi_rigid_m2"] = 0.0
     out["phi_m2"] = 0.0
-    out["failure"] = out.failure.fillna("").astype(str)
+    out["failure"] = ["" if pd.isna(f) else str(f) for f in out.failure]
     return out.reindex(columns=COLUMNS)

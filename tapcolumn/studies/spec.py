@@ -227,12 +227,21 @@ def base_of(path: Path, source: str) -> dict[str, Any]:
 
 
 def build_study(
-    name: str, raw: dict[str, Any], source: str, root: Path, schema: Mapping[str, Any]
+    name: str,
+    raw: dict[str, Any],
+    source: str,
+    root: Path,
+    schema: Mapping[str, Any],
+    bases: dict[Path, dict[str, Any]] | None = None,
 ) -> Study:
-    """The CellSpecs of one validated study entry."""
+    """The CellSpecs of one validated study entry (`bases`: base configs already read)."""
     where = f"studies.{name}"
     base_path = Path(raw["base_config"])
-    base = base_of(base_path if base_path.is_absolute() else root / base_path, source)
+    base_path = base_path if base_path.is_absolute() else root / base_path
+    bases = {} if bases is None else bases
+    if base_path not in bases:
+        bases[base_path] = base_of(base_path, source)
+    base = copy.deepcopy(bases[base_path])
     knobs_schema = {"$defs": schema["$defs"], "$ref": "#/$defs/knobs"}
     knobs_schema["unevaluatedProperties"] = False
     pours_schema = {"$defs": schema["$defs"], "$ref": "#/$defs/pours"}
@@ -327,8 +336,9 @@ def validate(
     if not isinstance(raw, dict):
         raise StudyError(f"{source}: (top level) must be a mapping with the key 'studies'")
     _check(raw, schema, source)
+    bases: dict[Path, dict[str, Any]] = {}
     return {
-        name: build_study(name, entry, source, root, schema)
+        name: build_study(name, entry, source, root, schema, bases)
         for name, entry in raw["studies"].items()
     }
 

@@ -1,0 +1,466 @@
+"""The studies as workflow targets (tapcolumn.studies, workflow/rules/studies.smk).
+
+Engine-free: the study config expands to the cells it says, the sweep asks for exactly the
+pours a plan still needs, the cache reads back bit for bit and refuses other physics, the pooled
+statistics equal the per-tap ones, and the ported summaries reproduce the stored tables of the
+old benchmark scripts. End to end (marker `workflow`): the smoke study (config/studies_smoke.yaml,
+2 settings x 1 cell x 2 pours, N = 12) runs under Snakemake, resumes without rerunning a pour,
+and a pour rerun from its seed gives the same packing.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from analysis import pour_stats
+from analysis import studies as summaries
+from tapcolumn import config as cfg
+from tapcolumn.studies import cache, run, spec, sweep
+from tapcolumn.studies.spec import StudyError
+
+REPO = Path(__file__).resolve().parent.parent
+DATA = REPO / "data" / "studies"
+SMOKE = REPO / "config" / "studies_smoke.yaml"
+BIN = Path(sys.executable).parent
+
+
+def raw_study(**overrides) -> dict:
+    study = {
+        "taps": 3,
+        "transient": 1,
+        "settings": {"soft": {"youngs_modulus": 1e7}, "stiff": {"youngs_modulus": 4e8}},
+        "cells": [{"H": [1.846, 1.28], "mu": 0.5, "gamma": [3.0, 10.0]}],
+        "pours": {"first_seed": 11, "count": 3},
+    }
+    return {"studies": {"s": study | overrides}}
+
+
+def one_cell(**overrides) -> spec.CellSpec:
+    return spec.validate(raw_study(**overrides))["s"].cells[0]
+
+
+# --- the study config ------------------------------------------------------------------------
+
+
+def test_default_studies_expand_to_their_cells():
+    studies = spec.load()
+    counts = {name: len(s.cells) for name, s in studies.items()}
+    # settings x cells, less the cells a setting is restricted from (paired_pours: two settings
+    # at H = 1.846 only)
+    assert counts == {
+        "accuracy_cost": 9 * 8,
+        "paired_pours": 4 * 8 + 2 * 4,
+        "cross_engine": 2 * 12,
+        "cross_engine_walls": 2,
+        "jitter_exploration": 3 * 2,
+        "cost_vs_n": 8,
+        "engine_speed": 3 * 6,
+    }
+    accurate = studies["paired_pours"].cell("E4e+08_dt0.05", "H1.28_mu1e-05_G10")
+    assert accurate.preset["youngs_modulus"] == 4e8 and accurate.preset["dt_fraction"] == 0.05
+    assert accurate.pours.adaptive and accurate.pours.target_sem == 0.002
+
+
+def test_grid_is_the_product_and_names_are_stable():
+    study = spec.validate(raw_study())["s"]
+    assert [c.cell for c in study.cells[:4]] == [
+        "H1.846_mu0.5_G3",
+        "H1.846_mu0.5_G10",
+        "H1.28_mu0.5_G3",
+        "H1.28_mu0.5_G10",
+    ]
+    assert [c.setting for c in study.cells] == ["soft"] * 4 + ["stiff"] * 4
+
+
+def test_fingerprint_follows_the_physics_not_the_plan():
+    base = one_cell()
+    more_pours = one_cell(pours={"first_seed": 11, "count": 30})
+    stiffer = one_cell(settings={"soft": {"youngs_modulus": 2e7}})
+    assert base.fingerprint() == more_pours.fingerprint()
+    assert base.fingerprint() != stiffer.fingerprint()
+    assert base.fingerprint() != one_cell(taps=4).fingerprint()
+
+
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        ({"taps": 0}, "studies.s.taps = 0"),
+        ({"transient": 3}, "transient = 3 must be < taps = 3"),
+        ({"cells": [{"H": 1.9, "mu": 0.5, "gamma": 3.0}]}, "H = 1.9"),
+        ({"cells": [{"H": 1.5, "nu": 0.5, "gamma": 3.0}]}, "unknown knob 'nu'"),
+        ({"pours": {"count": 3, "target_sem": 0.01, "max": 9}}, "either count"),
+        ({"pours": {"target_sem": 0.01}}, "needs max"),
+        ({"settings": {"a": {"H": 1.5}}}, "knob 'H' is also a cell knob"),
+        ({"settings": {"a": {"preset": "turbo"}}}, "preset = 'turbo' is not a preset"),
+        ({"settings": {"a": {"youngs": 1e7}}}, "studies.s.settings.a"),
+    ],
+)
+def test_bad_study_is_one_line_naming_the_field(overrides, message):
+    with pytest.raises(StudyError) as err:
+        spec.validate(raw_study(**overrides))
+    text = str(err.value)
+    assert message in text and "\n" not in text
+
+
+def test_only_restricts_a_setting_to_its_cells():
+    settings = {
+        "soft": {"youngs_modulus": 1e7},
+        "wide": {"youngs_modulus": 1e8, "only": {"H": [1.846]}},
+    }
+    study = spec.validate(raw_study(settings=settings))["s"]
+    wide = [c.cell for c in study.cells if c.setting == "wide"]
+    assert wide == ["H1.846_mu0.5_G3", "H1.846_mu0.5_G10"]
+
+
+# --- which pours a cell needs ----------------------------------------------------------------
+
+
+def rows_for(values: dict[int, float], failed: tuple[int, ...] = ()) -> pd.DataFrame:
+    return pd.DataFrame(
+        [
+            {
+                "seed": s,
+                "phi_rigid_mean": math.nan if s in failed else v,
+                "failure": "not settled" if s in failed else "",
+            }
+            for s, v in values.items()
+        ]
+    )
+
+
+def test_fixed_plan_asks_for_the_missing_seeds_in_order():
+    c = one_cell()  # seeds 11, 12, 13
+    assert sweep.walk(c, rows_for({})).pending == [11, 12, 13]
+    partial = sweep.walk(c, rows_for({12: 0.7}))
+    assert partial.pending == [11, 13] and list(partial.selected.seed) == [12]
+    done = sweep.walk(c, rows_for({11: 0.7, 12: 0.7, 13: 0.7, 14: 0.7}))
+    assert done.complete and list(done.selected.seed) == [11, 12, 13]  # 14: not in the plan
+
+
+def test_failed_pours_are_replaced_or_stop_the_cell():
+    replace = one_cell(failures={"allowed": 2, "replace": True})
+    walk = sweep.walk(replace, rows_for({11: 0.7, 12: 0.7, 13: 0.7}, failed=(12,)))
+    assert walk.pending == [14]  # the failed pour is replaced by the next seed
+    strict = one_cell()
+    with pytest.raises(StudyError, match="1 failed pours .*seed 12: not settled"):
+        sweep.walk(strict, rows_for({11: 0.7, 12: 0.7}, failed=(12,)))
+
+
+def adaptive(target: float, allowed: int = 0, **plan) -> spec.CellSpec:
+    pours = {"first_seed": 1, "target_sem": target, "min": 4, "max": 12, "round": 4} | plan
+    return one_cell(pours=pours, failures={"allowed": allowed})
+
+
+def test_adaptive_plan_adds_rounds_until_the_standard_error_is_reached():
+    rng = np.random.default_rng(0)
+    spread = {s: 0.7 + 0.03 * rng.standard_normal() for s in range(1, 13)}
+    first4 = {s: v for s, v in spread.items() if s <= 4}
+    se4 = pour_stats.sem(list(first4.values()))
+    assert sweep.walk(adaptive(se4 * 1.01), rows_for(first4)).complete
+    assert sweep.walk(adaptive(se4 * 0.99), rows_for(first4)).pending == [5, 6, 7, 8]
+    # a round cut short by a kill is finished, not restarted
+    killed = {s: v for s, v in spread.items() if s <= 6}
+    assert sweep.walk(adaptive(1e-9), rows_for(killed)).pending == [7, 8]
+    # never beyond max, failed pours included
+    capped = sweep.walk(adaptive(1e-9, allowed=1), rows_for(spread, failed=(3,)))
+    assert capped.complete and len(capped.selected) == 12
+
+
+def test_adaptive_plan_checks_min_before_the_target():
+    walk = sweep.walk(adaptive(1.0, min=8), rows_for({s: 0.7 for s in range(1, 5)}))
+    assert walk.pending == [5, 6, 7, 8]  # s.e. 0 < target, but only 4 of the 8 pours
+
+
+# --- the cache -------------------------------------------------------------------------------
+
+
+def test_cache_rows_read_back_bit_for_bit(tmp_path):
+    c = one_cell()
+    path = tmp_path / "cache.csv"
+    rows = []
+    for seed in (11, 12):
+        row = {
+            "study": "s",
+            "setting": c.setting,
+            "cell": c.cell,
+            "seed": seed,
+            "fingerprint": c.fingerprint(),
+            "phi_rigid_mean": 0.1 + 0.2 + seed * 1e-17 * 3,  # not a short decimal
+            "packings": "13.535 13.577",
+            "failure": "scene X, taps 0-2: not settled, 7 checks" if seed == 12 else "",
+            "phi_autocorr1": math.nan,
+        }
+        cache.append_row(path, row)
+        rows.append(row)
+    back = cache.read_rows(path, c)
+    assert back.phi_rigid_mean.tolist() == [r["phi_rigid_mean"] for r in rows]
+    assert back.failure.tolist() == [r["failure"] for r in rows]
+    assert back.packings.iloc[0] == "13.535 13.577" and back.phi_autocorr1.isna().all()
+
+
+def test_a_line_cut_by_a_kill_is_dropped_before_appending(tmp_path):
+    c = one_cell()
+    path = tmp_path / "cache.csv"
+    key = {"study": "s", "setting": c.setting, "cell": c.cell, "fingerprint": c.fingerprint()}
+    cache.append_row(path, key | {"seed": 11, "phi_rigid_mean": 0.7})
+    with open(path, "a") as fh:
+        fh.write("s,soft,H1.846_mu0.5_G3,12,")  # the kill came mid-write
+    assert cache.repair(path) > 0
+    cache.append_row(path, key | {"seed": 12, "phi_rigid_mean": 0.71})
+    assert cache.read_rows(path, c).seed.tolist() == [11, 12]
+
+
+def test_cache_of_other_physics_is_refused(tmp_path):
+    c = one_cell()
+    path = tmp_path / "cache.csv"
+    cache.append_row(
+        path,
+        {
+            "study": "s",
+            "setting": c.setting,
+            "cell": c.cell,
+            "seed": 11,
+            "youngs_modulus": 1e7,
+            "fingerprint": "0" * 16,
+        },
+    )
+    with pytest.raises(StudyError, match="made with other knobs"):
+        cache.read_rows(path, c)
+
+
+# --- statistics over pours -------------------------------------------------------------------
+
+
+def fake_taps(rng: np.random.Generator, n: int) -> pd.DataFrame:
+    phi_rigid = 0.70 + 0.02 * rng.standard_normal(n)
+    v = 24 / phi_rigid * math.pi / 4
+    return pd.DataFrame(
+        {
+            "phi": phi_rigid + 0.003,
+            "phi_rigid": phi_rigid,
+            "V": v - 0.05,
+            "V_rigid": v,
+            "pair_overlap": rng.uniform(0, 0.01, n),
+            "wall_overlap": rng.uniform(0, 0.01, n),
+            "gap_code": ["zszz"] * n,
+            "cpu_seconds": rng.uniform(0.1, 0.2, n),
+            "steps": rng.integers(5000, 9000, n),
+            "settle_time": rng.uniform(5, 10, n),
+            "sleeps": np.zeros(n, int),
+        }
+    )
+
+
+def test_pooled_moments_of_pour_records_are_those_of_all_their_taps():
+    rng = np.random.default_rng(4)
+    tables = [fake_taps(rng, n) for n in (6, 9, 4, 7)]
+    records = pd.DataFrame([pour_stats.pour_record(t, transient=2) for t in tables])
+    kept = pd.concat([t.iloc[2:] for t in tables])
+    assert pour_stats.pooled_mean(records, "phi") == pytest.approx(kept.phi.mean(), abs=1e-12)
+    assert pour_stats.pooled_var(records, "V") == pytest.approx(kept.V.var(ddof=1), abs=1e-12)
+    within = np.mean([t.iloc[2:].phi_rigid.var(ddof=0) for t in tables])
+    share = within / kept.phi_rigid.var(ddof=0)
+    assert pour_stats.within_share(records, "phi_rigid") == pytest.approx(share, abs=1e-12)
+    assert records.kept.tolist() == [4, 7, 2, 5]
+
+
+def test_jackknife_error_of_a_mean_of_equal_pours_is_the_standard_error():
+    rng = np.random.default_rng(5)
+    records = pd.DataFrame([pour_stats.pour_record(fake_taps(rng, 5), 0) for _ in range(8)])
+    se = pour_stats.jackknife_se(records, lambda t: pour_stats.pooled_mean(t, "phi"))
+    assert se == pytest.approx(pour_stats.sem(records.phi_mean), abs=1e-12)
+
+
+def test_many_pour_summary_reproduces_the_stored_study():
+    """The summary of the old paired_pours.py, ported to the runs table, gives the stored tables
+    exactly from the stored runs (the same bootstrap draws, the same fit)."""
+    runs = cache.from_legacy(pd.read_csv(DATA / "paired_pours_runs.csv"))
+    base = {"youngs_modulus": 1e7, "dt_fraction": 0.05, "settle_ke": 1e-8}
+    summary = summaries.pour_summary(runs, base)
+    stored = pd.read_csv(DATA / "paired_pours.csv")
+    pd.testing.assert_frame_equal(summary[list(stored.columns)], stored, check_exact=True)
+    front = pd.read_csv(DATA / "paired_pours_settings.csv")
+    pd.testing.assert_frame_equal(summaries.settings_table(summary), front, check_exact=True)
+
+
+def test_accuracy_settings_reproduce_the_stored_summary():
+    table = pd.read_csv(DATA / "accuracy_cost.csv")
+    stored = pd.read_csv(DATA / "accuracy_cost_summary.csv")
+    pd.testing.assert_frame_equal(summaries.accuracy_settings(table), stored, rtol=1e-12)
+
+
+def test_engine_comparison_is_the_difference_in_standard_errors():
+    rows = pd.DataFrame(
+        [
+            {
+                "engine": e,
+                "H": 1.28,
+                "mu": 0.5,
+                "N": 12,
+                "gamma": 10.0,
+                "phi_mean": m,
+                "phi_se": s,
+                "V_var": 1e-3,
+                "V_var_se": 2e-4,
+                "stalls": 0,
+                "cpu_per_tap": 0.2,
+            }
+            for e, m, s in (("liggghts", 0.6317, 0.0003), ("lammps", 0.6349, 0.0004))
+        ]
+    )
+    out = summaries.engine_comparison(rows).iloc[0]
+    assert out.dphi == pytest.approx(0.0032, abs=1e-12)
+    assert out.dphi_z == pytest.approx(0.0032 / 0.0005, rel=1e-9)
+
+
+# --- the runner seam, without an engine ------------------------------------------------------
+
+
+def test_seam_builds_the_cross_engine_deck_of_unit_mass_disks():
+    cell = spec.load()["cross_engine"].cell("liggghts", "H1.846_mu0.5_G5")
+    params = run.deck_parameters(cell, seed=1)
+    assert params.N == 12 and params.mass == pytest.approx(1.0, rel=1e-12)
+    # cross_engine.md: dt = 0.0001556 at the fast preset, set by Gamma_max = 10
+    assert params.dt == pytest.approx(1.556e-4, rel=5e-4)
+    assert run.tap_intensities(cell, 1) == [5.0] * 11
+
+
+def test_jittered_taps_are_reproducible_per_pour():
+    cell = spec.load()["jitter_exploration"].cell("eps0.3", "mu0.5")
+    a, b = run.tap_intensities(cell, 3), run.tap_intensities(cell, 4)
+    assert a == run.tap_intensities(cell, 3) and a != b
+    assert np.std(a) / 5.0 == pytest.approx(0.3, rel=0.5)  # 20 draws of 5 (1 + 0.3 xi)
+
+
+def test_wall_friction_knob_reaches_the_deck_or_is_refused():
+    cell = spec.load()["cross_engine_walls"].cells[0]
+    scene_keys = cfg.load_schema()["$defs"]["scene"]["properties"]
+    if "wall_mu" in scene_keys:  # the decks' knob (the lead's change) is in
+        assert run.deck_parameters(cell, seed=1).wall_mu == 0.0
+    else:
+        with pytest.raises(StudyError, match="wall_mu") as err:
+            run.deck_parameters(cell, seed=1)
+        assert "\n" not in str(err.value)
+
+
+# --- end to end under Snakemake ---------------------------------------------------------------
+
+STUDY = "results/studies/paired_pours"
+
+
+def snakemake(workdir: Path, *args: str) -> subprocess.CompletedProcess:
+    env = dict(os.environ)
+    env["PATH"] = os.pathsep.join([str(BIN), env.get("PATH", "")])
+    proc = subprocess.run(
+        [
+            str(BIN / "snakemake"),
+            "paired_pours",
+            "--snakefile",
+            str(REPO / "Snakefile"),
+            "--directory",
+            str(workdir),
+            "--cores",
+            "2",
+            "--configfile",
+            str(REPO / "config.yaml"),
+            str(SMOKE),
+            *args,
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=900,
+    )
+    if proc.returncode != 0:
+        raise AssertionError(f"snakemake failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
+    return proc
+
+
+@pytest.fixture(scope="module")
+def smoke_study(tmp_path_factory) -> Path:
+    workdir = tmp_path_factory.mktemp("studies")
+    snakemake(workdir)
+    return workdir
+
+
+def stop_before(workdir: Path, cell_output: Path) -> None:
+    """The state of a study stopped while a cell's job ran: that cell's output and everything
+    downstream of it missing (its cache is whatever the job wrote)."""
+    cell_output.unlink()
+    (workdir / STUDY / "runs.csv").unlink()
+    for path in (workdir / STUDY).glob("paired_pours*"):
+        path.unlink()
+
+
+def cache_files(workdir: Path) -> list[Path]:
+    return sorted((workdir / STUDY / "cache").glob("*/*.csv"))
+
+
+@pytest.mark.workflow
+@pytest.mark.engine
+def test_smoke_study_caches_every_pour_once(smoke_study):
+    files = cache_files(smoke_study)
+    assert [f.parent.name for f in files] == ["E1e+07_dt0.05", "E3e+07_dt0.05"]
+    for f in files:
+        rows = cache.read_table(f)
+        # the adaptive plan stopped after its first round: s.e. of 2 pours << target 1
+        assert rows.seed.tolist() == [1001, 1002]
+        assert (rows.failure == "").all() and (rows.kept == 2).all()
+        assert rows.phi_rigid_mean.between(0.55, 0.80).all()
+        # soft contacts overlap: the measured column is shorter, its phi larger
+        assert (rows.overlap_bias > 0).all() and (rows.max_settled_overlap < 0.05).all()
+    runs = cache.read_table(smoke_study / STUDY / "runs.csv")
+    assert len(runs) == 4 and set(runs.N) == {12}
+
+
+@pytest.mark.workflow
+@pytest.mark.engine
+def test_summary_standard_error_is_that_of_the_cached_pours(smoke_study):
+    summary = pd.read_csv(smoke_study / STUDY / "paired_pours.csv").set_index("setting")
+    for f in cache_files(smoke_study):
+        values = cache.read_table(f).phi_rigid_mean
+        row = summary.loc[f.parent.name]
+        assert row.pours == 2 and row.paired_pours == 2
+        assert abs(row.phi_rigid_mean - values.mean()) <= 1e-12
+        assert abs(row.phi_rigid_sem - values.std(ddof=1) / math.sqrt(2)) <= 1e-12
+    assert (smoke_study / STUDY / "paired_pours.png").stat().st_size > 0
+
+
+@pytest.mark.workflow
+@pytest.mark.engine
+def test_resume_reruns_nothing_and_a_rerun_pour_is_the_same_packing(smoke_study):
+    files = cache_files(smoke_study)
+    before = {f: f.read_bytes() for f in files}
+    cell_out = sorted((smoke_study / STUDY / "cells").glob("*/*.parquet"))
+    # a finished study: nothing to do at all
+    proc = snakemake(smoke_study, "-n")
+    assert "Nothing to be done" in proc.stdout + proc.stderr
+    # a cell job rerun with its cache complete runs no engine
+    stop_before(smoke_study, cell_out[0])
+    snakemake(smoke_study)
+    assert {f: f.read_bytes() for f in files} == before
+    log = (smoke_study / STUDY / "logs" / files[0].parent.name / files[0].name).with_suffix(".log")
+    assert "complete, 2 pours (0 run now)" in log.read_text()
+    # a job killed after its first pour, mid-write of the second row: only seed 1002 reruns,
+    # and from the same seed the engine makes the same packing
+    original = cache.read_table(files[1])
+    lines = before[files[1]].decode().splitlines(keepends=True)
+    files[1].write_text("".join(lines[:2]) + lines[2][:40])
+    stop_before(smoke_study, cell_out[1])
+    snakemake(smoke_study)
+    rerun = cache.read_table(files[1])
+    assert rerun.seed.tolist() == [1001, 1002]
+    for col in ("phi_rigid_mean", "phi_mean", "V_rigid_mean", "gap_code_last", "packings"):
+        assert rerun[col].tolist() == original[col].tolist(), col
+    assert rerun.wall_seconds.iloc[0] == original.wall_seconds.iloc[0]  # seed 1001 kept
+    assert rerun.wall_seconds.iloc[1] != original.wall_seconds.iloc[1]  # seed 1002 ran again
+    second_log = smoke_study / STUDY / "logs" / files[1].parent.name / files[1].name
+    assert "1 pours to run (1 cached)" in second_log.with_suffix(".log").read_text()
