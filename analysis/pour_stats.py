@@ -24,9 +24,10 @@ PACKING_DECIMALS = 3  # V_rigid rounded to 1e-3 sigma^2 names a packing
 
 
 def lag1(values: Sequence[float]) -> float:
-    """Lag-1 autocorrelation of a chain; NaN for fewer than 3 values or a constant chain."""
+    """Lag-1 autocorrelation of a chain; NaN for fewer than 3 values, or when the chain without
+    its first or its last value is constant (a chain locked into one packing after one tap)."""
     v = np.asarray(values, dtype=float)
-    if len(v) < 3 or v.std() == 0:
+    if len(v) < 3 or v[:-1].std() == 0 or v[1:].std() == 0:
         return math.nan
     return float(np.corrcoef(v[:-1], v[1:])[0, 1])
 

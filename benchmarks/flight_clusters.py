@@ -17,21 +17,17 @@ Writes results/benchmarks/flight_clusters.md.
 
 from __future__ import annotations
 
-import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from free_flight_probe import FLIGHT, run_liggghts  # this script's sibling (benchmarks/)
+
+from tapcolumn.render import render_deck
+from tapcolumn.studies import run, spec
 
 REPO = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(REPO))
-
-from free_flight_probe import FLIGHT, run_liggghts  # noqa: E402
-
-from tapcolumn import config as cfg  # noqa: E402
-from tapcolumn import scene  # noqa: E402
-from tapcolumn.render import render_deck  # noqa: E402
 
 OUT = REPO / "results" / "benchmarks"
 SAME_VELOCITY = 1e-3  # |delta vy| below which touching disks move as one cluster
@@ -41,9 +37,8 @@ ROLLING = 0.01  # relative mismatch of omega r and |vy| still counted as rolling
 
 def flight_end_state(mu: float, gamma: float, work: Path) -> pd.DataFrame:
     """Disks (id, x, y, vx, vy, omegaz) at the last step of the first flight from a pour."""
-    study = cfg.load(REPO / "config.yaml")
-    sc = cfg.derive_scene({"H": 1.846, "mu": mu}, study)
-    params = scene.deck_parameters(sc, study, preset_name="accurate", seed=7, gamma_max=20.0)
+    knobs = {"preset": "accurate", "H": 1.846, "mu": mu, "gamma": gamma}
+    params = run.deck_parameters(spec.single_cell(knobs, taps=1), seed=7)
     (work / "gammas.txt").write_text(f"{gamma}\n")
     deck = render_deck(params)
     assert deck.count(FLIGHT) == 1, "the tap deck's flight run changed"

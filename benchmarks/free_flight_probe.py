@@ -26,12 +26,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-REPO = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(REPO))
+from tapcolumn import engine, engines, scene
+from tapcolumn.render import render_deck
+from tapcolumn.studies import run, spec
 
-from tapcolumn import config as cfg  # noqa: E402
-from tapcolumn import engine, engines, scene  # noqa: E402
-from tapcolumn.render import render_deck  # noqa: E402
+REPO = Path(__file__).resolve().parent.parent
 
 OUT = REPO / "results" / "benchmarks"
 HELPER = Path(__file__).with_name("free_flight_helper.py")
@@ -114,9 +113,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--taps", type=int, default=3)
     ap.add_argument("--gamma", type=float, default=20.0)
     args = ap.parse_args(argv)
-    study = cfg.load(REPO / "config.yaml")
-    sc = cfg.derive_scene({"H": 1.846, "mu": 1e-5}, study)
-    params = scene.deck_parameters(sc, study, preset_name="accurate", seed=7, gamma_max=20.0)
+    knobs = {"preset": "accurate", "H": 1.846, "mu": 1e-5, "gamma": args.gamma}
+    params = run.deck_parameters(spec.single_cell(knobs, taps=args.taps), seed=7)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         states = {}

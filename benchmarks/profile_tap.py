@@ -1,9 +1,12 @@
 """Where a tap's time goes: flight, settling (and its checks), dumps, engine start-up.
 
 H = 1.846, N = 24, mu = 0.5 and 1e-5, Gamma = 1, 5, 20, at the fast and accurate presets: one
-segment of `--taps` taps from a fresh pour. From the engine log: the flight run's loop time, the
-settle runs' loop time and their count (one settle check per run), the pour; the rest of the
-engine process's CPU time (getrusage) is start-up, deck parsing, dumps and between-run setup.
+segment of `--taps` taps from a fresh pour (seed 7), run through the studies' runner seam
+(tapcolumn.studies.run). From the engine log: the flight run's loop time, the settle runs' loop
+time and their count (one settle check per run), the pour; the rest of the engine process's CPU
+time is start-up, deck parsing, dumps and between-run setup. A one-off measurement, kept as a
+script: the phase split reads the engine log's run structure, which the runner's own log parser
+(tapcolumn.engine.parse_log) does not report.
 
     .venv/bin/python benchmarks/profile_tap.py     # ~5 min on one core
 
@@ -14,18 +17,14 @@ from __future__ import annotations
 
 import argparse
 import re
-import sys
 import tempfile
 from pathlib import Path
 
 import pandas as pd
 
+from tapcolumn.studies import run, spec
+
 REPO = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(REPO))
-
-from tapcolumn import config as cfg  # noqa: E402
-from tapcolumn import engine, scene  # noqa: E402
-
 OUT = REPO / "results" / "benchmarks"
 LOOP = re.compile(r"^Loop time of (\S+) on \d+ procs for (\d+) steps")
 
@@ -69,16 +68,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--taps", type=int, default=3)
     ap.add_argument("--presets", nargs="+", default=["fast", "accurate"])
     args = ap.parse_args(argv)
-    study = cfg.load(REPO / "config.yaml")
     rows = []
     for preset in args.presets:
         for mu in (0.5, 1e-5):
-            sc = cfg.derive_scene({"H": 1.846, "mu": mu}, study)
-            params = scene.deck_parameters(sc, study, preset_name=preset, seed=7)
             for gamma in (1.0, 5.0, 20.0):
+                knobs = {"preset": preset, "H": 1.846, "mu": mu, "gamma": gamma}
+                cell = spec.single_cell(knobs, taps=args.taps, base_config=REPO / "config.yaml")
                 with tempfile.TemporaryDirectory() as tmp:
-                    engine.run_segment(params, [gamma] * args.taps, Path(tmp))
-                    parts = split_log(Path(tmp) / "log.liggghts")
+                    result = run.run_pour(cell, 7, Path(tmp), keep=Path(tmp) / "pour")
+                    if result.failure:
+                        raise SystemExit(result.failure)
+                    parts = split_log(Path(tmp) / "pour" / "log.liggghts")
                 n = args.taps
                 other = max(parts["engine_cpu_s"] - parts["loop_s"], 0.0)
                 rows.append(

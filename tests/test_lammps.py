@@ -13,7 +13,6 @@ import copy
 import math
 import re
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -21,15 +20,15 @@ import pandas as pd
 import pytest
 from deck_text import deck_commands as commands
 
-from analysis import bowles_ashwin
+from analysis import bowles_ashwin, pour_stats
 from tapcolumn import calibration, contact, engine, engines, scene
 from tapcolumn import config as cfg
 from tapcolumn.engine import run_segment
 from tapcolumn.render import environment, render_deck
+from tapcolumn.studies import run as study_run
+from tapcolumn.studies import spec as study_spec
 
 REPO = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(REPO / "benchmarks"))
-import cross_engine  # noqa: E402
 
 CONFIG = cfg.load(REPO / "config.yaml")
 H_WIDE = 1.846
@@ -356,7 +355,8 @@ def test_sliding_disk_shows_liggghts_uncapped_tangential_damping(tmp_path: Path)
     Coulomb limit, and in that (sticking) branch LIGGGHTS adds the damping -gamma_t v_t without
     capping it at mu F_n (LAMMPS caps spring + damping). Every `run` of the tap deck that starts
     with disks sliding along a wall (launch, landing) gets this kick; it is what makes the two
-    engines' frictional phi differ at large Gamma in narrow channels (cross_engine.md)."""
+    engines' frictional phi differ at large Gamma in narrow channels
+    (data/studies/cross_engine.md)."""
     params = short_scene(1, 0.5, CONFIG["preset"], gamma_max=10.0)
     v0, t = 1.0, 0.2  # sliding lasts v0 / (3 mu g) = 0.67 for a disk
     steps = round(t / params.dt)
@@ -453,13 +453,28 @@ def test_lammps_chain_continues_from_restart_with_contact_history(tmp_path: Path
 @pytest.mark.parametrize("mu", [1e-5, 0.5])
 def test_engines_agree_on_mean_phi(mu: float, tmp_path: Path) -> None:
     """H = 1.846, N = 12, Gamma = 5, fast preset, 4 pours x 5 kept taps per engine (3
-    transient taps per pour): |phi_LAMMPS - phi_LIGGGHTS| <= 3 SE (jackknife over pours, both
-    engines, see benchmarks/cross_engine.py), and the per-tap tables have one schema."""
-    params = cross_engine.scene_params(H_WIDE, mu, 12, "fast", gamma_max=5.0)
+    transient taps per pour; seeds 1, 1001, ... as the cross_engine study, a stalled pour
+    replaced by the next seed): |phi_LAMMPS - phi_LIGGGHTS| <= 3 SE (jackknife over pours, both
+    engines), and the per-tap tables have one schema."""
     tables, stats = {}, {}
-    for eng in cross_engine.ENGINES:
-        tables[eng], _ = cross_engine.chain_taps(params, 5.0, 4, 5, 3, eng, tmp_path)
-        stats[eng] = cross_engine.summarise(tables[eng])
+    for eng in ("liggghts", "lammps"):
+        knobs = {"engine": eng, "H": H_WIDE, "mu": mu, "N": 12, "disk_mass": 1.0, "gamma": 5.0}
+        cell = study_spec.single_cell(knobs, taps=8, transient=3, gamma_max=5.0)
+        records, kept = [], []
+        for k in range(8):
+            result = study_run.run_pour(cell, 1 + 1000 * k, tmp_path / eng)
+            if not result.failure:
+                records.append(pour_stats.pour_record(result.taps, cell.transient))
+                kept.append(result.taps)
+            if len(records) == 4:
+                break
+        assert len(records) == 4, f"{eng}: {8 - len(records)} of 8 pours stalled"
+        pours = pd.DataFrame(records)
+        tables[eng] = pd.concat(kept, ignore_index=True)
+        stats[eng] = {
+            "phi_mean": pour_stats.pooled_mean(pours, "phi"),
+            "phi_se": pour_stats.jackknife_se(pours, lambda t: pour_stats.pooled_mean(t, "phi")),
+        }
     lig, lmp = stats["liggghts"], stats["lammps"]
     diff, se = lmp["phi_mean"] - lig["phi_mean"], math.hypot(lmp["phi_se"], lig["phi_se"])
     assert abs(diff) <= CROSS_SIGMAS * se, (

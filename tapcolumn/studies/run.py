@@ -112,12 +112,20 @@ def _children_cpu() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def run_pour(spec: CellSpec, seed: int, work: Path, keep_failed: Path | None = None) -> PourResult:
+def run_pour(
+    spec: CellSpec,
+    seed: int,
+    work: Path,
+    keep_failed: Path | None = None,
+    keep: Path | None = None,
+) -> PourResult:
     """A fresh pour (seed) tapped spec.taps times at spec's knobs by the project's runner.
 
     A pour the engine cannot finish (EngineError: not settled, an invariant broken, a crash)
-    is a result with `failure` set; its engine directory is moved to keep_failed if given.
-    Errors of the study itself (a bad knob, a missing engine) are raised.
+    is a result with `failure` set; its engine directory is moved to keep_failed if given. A
+    finished pour's outputs (taps.parquet, the engine log, the settled dump, ...) are moved to
+    `keep` if given, else deleted. Errors of the study itself (a bad knob, a missing engine)
+    are raised.
     """
     params = deck_parameters(spec, seed)
     facts = deck_facts(params)
@@ -135,6 +143,10 @@ def run_pour(spec: CellSpec, seed: int, work: Path, keep_failed: Path | None = N
             progress_label=f"{spec.label()}, seed {seed}",
         )
         failure = ""
+        if keep is not None:
+            shutil.rmtree(keep, ignore_errors=True)
+            keep.parent.mkdir(parents=True, exist_ok=True)
+            shutil.move(scratch, keep)
     except EngineError as exc:
         taps, failure = None, str(exc)
         if keep_failed is not None and (scratch / "failed").is_dir():

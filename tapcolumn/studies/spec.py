@@ -404,3 +404,31 @@ def write_specs(study: Study, root: str | Path = ".") -> None:
             root / cell_spec_path(study.name, spec.setting, spec.cell), dump(spec.to_dict())
         )
     write_if_changed(root / study_dir(study.name) / "study.json", dump(study_record(study)))
+
+
+def single_cell(
+    knobs: Mapping[str, Any],
+    taps: int,
+    transient: int = 0,
+    gamma_max: float = 20.0,
+    base_config: str | Path = "config.yaml",
+    name: str = "adhoc",
+) -> CellSpec:
+    """The spec of one ad hoc (setting, cell), validated like a study's: for one-off measurements
+    and tests that run a few pours through the same seam (tapcolumn.studies.run)."""
+    cell = {k: v for k, v in knobs.items() if k in REQUIRED}
+    setting = {k: v for k, v in knobs.items() if k not in REQUIRED}
+    raw = {
+        "studies": {
+            name: {
+                "base_config": str(base_config),
+                "gamma_max": gamma_max,
+                "taps": taps,
+                "transient": transient,
+                "settings": {"setting": setting},
+                "cells": [cell],
+                "pours": {"count": 1},
+            }
+        }
+    }
+    return validate(raw, source=f"{name} run")[name].cells[0]
