@@ -62,7 +62,7 @@ format: venv
 	$(BIN)/snakefmt Snakefile workflow/rules
 
 bench: venv engine
-	$(BIN)/python benchmarks/engine_speed.py
+	$(BIN)/snakemake engine_speed --profile workflow/profiles/default --cores $(CORES)
 
 clean-results:
 	rm -rf results .snakemake
