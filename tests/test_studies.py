@@ -10,6 +10,7 @@ and a pour rerun from its seed gives the same packing.
 
 from __future__ import annotations
 
+import copy
 import math
 import os
 import subprocess
@@ -19,12 +20,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+import yaml
 
 from analysis import pour_stats
 from analysis import studies as summaries
 from tapcolumn import config as cfg
 from tapcolumn.studies import cache, run, spec, sweep
 from tapcolumn.studies.spec import StudyError
+from tapcolumn.studies.summarise import OUTPUTS
 
 REPO = Path(__file__).resolve().parent.parent
 DATA = REPO / "data" / "studies"
@@ -356,13 +359,15 @@ def test_wall_friction_knob_reaches_the_deck_or_is_refused():
 STUDY = "results/studies/paired_pours"
 
 
-def snakemake(workdir: Path, *args: str) -> subprocess.CompletedProcess:
+def snakemake(
+    workdir: Path, *args: str, config: Path = SMOKE, target: str = "paired_pours"
+) -> subprocess.CompletedProcess:
     env = dict(os.environ)
     env["PATH"] = os.pathsep.join([str(BIN), env.get("PATH", "")])
     proc = subprocess.run(
         [
             str(BIN / "snakemake"),
-            "paired_pours",
+            target,
             "--snakefile",
             str(REPO / "Snakefile"),
             "--directory",
@@ -371,7 +376,7 @@ def snakemake(workdir: Path, *args: str) -> subprocess.CompletedProcess:
             "2",
             "--configfile",
             str(REPO / "config.yaml"),
-            str(SMOKE),
+            str(config),
             *args,
         ],
         capture_output=True,
@@ -464,3 +469,93 @@ def test_resume_reruns_nothing_and_a_rerun_pour_is_the_same_packing(smoke_study)
     assert rerun.wall_seconds.iloc[1] != original.wall_seconds.iloc[1]  # seed 1002 ran again
     second_log = smoke_study / STUDY / "logs" / files[1].parent.name / files[1].name
     assert "1 pours to run (1 cached)" in second_log.with_suffix(".log").read_text()
+
+
+def tiny_studies() -> dict:
+    """Every study target at a size of seconds (N = 6-12, 1-2 pours, 2-5 taps, Gamma <= 3)."""
+    small = {"gamma_max": 5.0, "defaults": {"N": 8, "disk_mass": 1.0}}
+    engines = {"liggghts": {"engine": "liggghts"}, "lammps": {"engine": "lammps"}}
+    crossed = small | {"taps": 4, "transient": 1, "settings": engines}
+    crossed |= {"pours": {"first_seed": 1, "seed_step": 1000, "count": 2}}
+    crossed |= {"failures": {"allowed": 2, "replace": True}}
+    walls = copy.deepcopy(crossed)
+    if "wall_mu" in cfg.load_schema()["$defs"]["scene"]["properties"]:
+        walls["defaults"]["wall_mu"] = 0.0  # the decks' knob is in: the real ablation
+    smoke = cfg.read_yaml(SMOKE)["studies"]
+    return {
+        "paired_pours": smoke["paired_pours"],
+        "accuracy_cost": small
+        | {
+            "taps": 3,
+            "transient": 1,
+            "settings": {
+                "E1e+07_dt0.05_ke1e-08": {"youngs_modulus": 1e7},
+                "E3e+07_dt0.05_ke1e-08": {"youngs_modulus": 3e7},
+                "E1e+07_dt0.1_ke1e-08": {"youngs_modulus": 1e7, "dt_fraction": 0.1},
+            },
+            "cells": [{"H": 1.846, "mu": 0.5, "gamma": 3.0}],
+            "pours": {"first_seed": 101, "count": 2},
+        },
+        "cross_engine": crossed | {"cells": [{"H": 1.846, "mu": 1e-5, "gamma": 3.0}]},
+        "cross_engine_walls": walls | {"cells": [{"H": 1.28, "mu": 0.5, "gamma": 3.0}]},
+        "jitter_exploration": {
+            "gamma_max": 5.0,
+            "taps": 5,
+            "transient": 1,
+            "defaults": {"H": 1.846, "gamma": 3.0, "N": 8, "disk_mass": 1.0},
+            "settings": {"eps0": {"gamma_jitter": 0.0}, "eps0.3": {"gamma_jitter": 0.3}},
+            "cells": [{"mu": 0.5}],
+            "pours": {"first_seed": 3, "count": 2},
+        },
+        "cost_vs_n": {
+            "gamma_max": 5.0,
+            "taps": 2,
+            "defaults": {"H": 1.846, "gamma": 3.0, "disk_mass": 1.0},
+            "settings": {"fast": {"preset": "fast"}},
+            "cells": [{"mu": 0.5, "N": [6, 12]}],
+            "pours": {"first_seed": 5, "count": 1},
+        },
+        "engine_speed": small
+        | {
+            "taps": 3,
+            "transient": 1,
+            "defaults": {"H": 1.846, "N": 8, "disk_mass": 1.0},
+            "settings": {"fast": {"preset": "fast"}},
+            "cells": [{"mu": 0.5, "gamma": [1.0, 3.0]}],
+            "pours": {"first_seed": 1, "count": 1},
+        },
+    }
+
+
+@pytest.mark.workflow
+@pytest.mark.engine
+@pytest.mark.lammps
+@pytest.mark.slow
+def test_every_study_target_runs_at_tiny_size(tmp_path):
+    config = tmp_path / "studies_tiny.yaml"
+    config.write_text(yaml.safe_dump({"studies": tiny_studies()}))
+    snakemake(tmp_path, config=config, target="studies")
+    out = tmp_path / "results" / "studies"
+    for target, files in OUTPUTS.items():
+        for name in files:
+            assert (out / target / name).stat().st_size > 0, f"{target}/{name}"
+    accuracy = pd.read_csv(out / "accuracy_cost" / "accuracy_cost_summary.csv").set_index("setting")
+    soft, stiff = accuracy.loc["E1e+07_dt0.05_ke1e-08"], accuracy.loc["E3e+07_dt0.05_ke1e-08"]
+    # stiffer contacts overlap less once settled, so the measured phi is less biased
+    assert stiff.max_settled_overlap < soft.max_settled_overlap
+    assert 0 < stiff.overlap_bias < soft.overlap_bias
+    chains = pd.read_csv(out / "cross_engine" / "cross_engine_chains.csv")
+    assert sorted(chains.engine) == ["lammps", "liggghts"] and (chains.n == 2 * 3).all()
+    assert chains.phi_mean.between(0.6, 0.8).all()
+    assert (
+        "Ablation, H = 1.28, mu = 0.5, Gamma = 3"
+        in (out / "cross_engine" / "cross_engine.md").read_text()
+    )
+    jitter = pd.read_csv(out / "jitter_exploration" / "jitter_exploration.csv")
+    assert jitter.eps.tolist() == [0.0, 0.3] and jitter.within_chain_share.between(0, 1).all()
+    cost = pd.read_csv(out / "cost_vs_n" / "cost_vs_n.csv")
+    assert cost.status.tolist() == ["ok", "ok"] and (cost.us_per_disk_step > 0).all()
+    speed = pd.read_csv(out / "engine_speed" / "engine_speed.csv").set_index("gamma")
+    # a harder tap flies longer (flight time 2 Gamma / g) and takes more steps
+    assert speed.loc[3.0, "steps_per_tap"] > speed.loc[1.0, "steps_per_tap"]
+    assert (speed.taps == 2).all()
