@@ -559,3 +559,41 @@ def test_every_study_target_runs_at_tiny_size(tmp_path):
     # a harder tap flies longer (flight time 2 Gamma / g) and takes more steps
     assert speed.loc[3.0, "steps_per_tap"] > speed.loc[1.0, "steps_per_tap"]
     assert (speed.taps == 2).all()
+
+
+@pytest.mark.slurm
+@pytest.mark.workflow
+@pytest.mark.engine
+def test_smoke_study_runs_through_slurm_as_one_job_per_cell(slurm_cluster, smoke_study, tmp_path):
+    """The smoke study under the project's SLURM profile: each (setting, cell) is one COMPLETED
+    SLURM job, the summary a local job, and every pour the same packing as the local run."""
+    from slurm_cluster import run_snakemake
+
+    args = [
+        "--profile",
+        str(REPO / "workflow" / "profiles" / "slurm"),
+        "--slurm-init-seconds-before-status-checks",
+        "2",
+        "--configfile",
+        str(REPO / "config.yaml"),
+        str(SMOKE),
+        "--snakefile",
+        str(REPO / "Snakefile"),
+        "--directory",
+        str(tmp_path),
+        "paired_pours",
+    ]
+    res = run_snakemake(slurm_cluster, tmp_path, args, timeout=600)
+    assert res.returncode == 0, res.stdout[-6000:] + slurm_cluster.log_tails()
+    jobs = list(slurm_cluster.jobs(workdir=tmp_path))
+    comments = sorted(j["Comment"] for j in jobs)
+    assert comments == [
+        f"rule_study_cell_wildcards_paired_pours_{s}_H1.846_mu0.5_G3"
+        for s in ("E1e+07_dt0.05", "E3e+07_dt0.05")
+    ], jobs
+    assert {j["JobState"] for j in jobs} == {"COMPLETED"}, jobs
+    for f in cache_files(tmp_path):
+        local = cache.read_table(smoke_study / f.relative_to(tmp_path))
+        remote = cache.read_table(f)
+        for col in ("seed", "phi_rigid_mean", "V_rigid_mean", "gap_code_last"):
+            assert remote[col].tolist() == local[col].tolist(), col
