@@ -53,9 +53,9 @@ def paired_bootstrap_means(
 def stiffness_sweep(meta: pd.DataFrame, base: Mapping[str, float]) -> list[str]:
     """The settings (meta's index) of the stiffness sweep the rigid limit is fitted over: those
     whose every other preset knob (the columns of meta that `base` also names, Young's modulus
-    aside) has the base preset's value."""
+    aside; a column no setting recorded is skipped) has the base preset's value."""
     keep = np.ones(len(meta), dtype=bool)
     for key, value in base.items():
-        if key != "youngs_modulus" and key in meta:
+        if key != "youngs_modulus" and key in meta and meta[key].notna().any():
             keep &= np.isclose(meta[key].to_numpy(dtype=float), float(value), rtol=1e-9, atol=0)
     return [s for s, k in zip(meta.index, keep, strict=True) if k]

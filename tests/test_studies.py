@@ -24,6 +24,7 @@ import yaml
 
 from analysis import pour_stats
 from analysis import studies as summaries
+from analysis.rigid_limit import stiffness_sweep
 from tapcolumn import config as cfg
 from tapcolumn.studies import cache, run, spec, sweep
 from tapcolumn.studies.spec import StudyError
@@ -285,13 +286,26 @@ def test_jackknife_error_of_a_mean_of_equal_pours_is_the_standard_error():
 def test_many_pour_summary_reproduces_the_stored_study():
     """The summary of the old paired_pours.py, ported to the runs table, gives the stored tables
     exactly from the stored runs (the same bootstrap draws, the same fit)."""
-    runs = cache.from_legacy(pd.read_csv(DATA / "paired_pours_runs.csv"))
-    base = {"youngs_modulus": 1e7, "dt_fraction": 0.05, "settle_ke": 1e-8}
-    summary = summaries.pour_summary(runs, base)
+    runs = cache.read_runs(DATA / "paired_pours_runs.csv")
+    summary = summaries.pour_summary(runs, spec.load()["paired_pours"].base_preset)
     stored = pd.read_csv(DATA / "paired_pours.csv")
     pd.testing.assert_frame_equal(summary[list(stored.columns)], stored, check_exact=True)
     front = pd.read_csv(DATA / "paired_pours_settings.csv")
     pd.testing.assert_frame_equal(summaries.settings_table(summary), front, check_exact=True)
+
+
+def test_stiffness_sweep_is_the_settings_at_the_base_knobs():
+    meta = pd.DataFrame(
+        {
+            "youngs_modulus": [1e7, 4e8, 4e8, 4e8],
+            "dt_fraction": [0.05, 0.05, 0.1, 0.05],
+            "settle_ke": [1e-8, 1e-8, 1e-8, 1e-6],
+            "settle_budget": [math.nan] * 4,  # not recorded: not compared
+        },
+        index=["soft", "stiff", "coarse_dt", "loose_settle"],
+    )
+    base = {"youngs_modulus": 1e7, "dt_fraction": 0.05, "settle_ke": 1e-8, "settle_budget": 200.0}
+    assert stiffness_sweep(meta, base) == ["soft", "stiff"]
 
 
 def test_accuracy_settings_reproduce_the_stored_summary():

@@ -56,9 +56,10 @@ def _store(args: argparse.Namespace) -> int:
 
 
 def _import_legacy(args: argparse.Namespace) -> int:
-    """Seed a study's cache with the runs of benchmarks/paired_pours.py, so it resumes there."""
+    """Seed a study's cache with stored runs (data/studies/, either format), so it resumes
+    from them instead of from nothing."""
     study = spec.load(args.config)[args.study]
-    runs = cache.from_legacy(cache.read_table(args.runs), study.name)
+    runs = cache.read_runs(args.runs, study.name)
     written = 0
     for c in study.cells:
         rows = runs[(runs.setting == c.setting) & (runs.cell == c.cell)]
@@ -104,7 +105,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--results", type=Path, default=Path(spec.STUDIES_DIR))
     p.add_argument("--data", type=Path, default=summarise.DATA_DIR)
     p.set_defaults(func=_store)
-    p = sub.add_parser("import-legacy", help="seed a study's cache with benchmarks/ runs")
+    p = sub.add_parser("import-legacy", help="seed a study's cache with stored runs")
     p.add_argument("study")
     p.add_argument("runs", type=Path)
     p.add_argument("--config", type=Path, default=spec.DEFAULT_PATH)

@@ -203,3 +203,10 @@ def from_legacy(runs: pd.DataFrame, study: str = "paired_pours") -> pd.DataFrame
     out["phi_m2"] = 0.0
     out["failure"] = ["" if pd.isna(f) else str(f) for f in out.failure]
     return out.reindex(columns=COLUMNS)
+
+
+def read_runs(path: Path, study: str = "paired_pours") -> pd.DataFrame:
+    """A runs table as stored in data/studies/: this cache's columns, or the old script's
+    (converted by from_legacy)."""
+    table = read_table(path)
+    return table if "phi_rigid_mean" in table else from_legacy(table, study)
