@@ -1,7 +1,8 @@
-"""The accuracy presets as the accuracy-cost study measured them (benchmarks/accuracy_cost.py).
+"""The accuracy presets as the accuracy-cost study measured them (`snakemake accuracy_cost`).
 
-The README's preset table is generated from the stored study summary by `preset_table`, and a
-test regenerates it, so the documented error and cost of a preset cannot drift from the data.
+The README's preset table is generated from the stored study summary
+(data/studies/accuracy_cost_summary.csv) by `preset_table`, and a test regenerates it, so the
+documented error and cost of a preset cannot drift from the data.
 """
 
 from __future__ import annotations
@@ -49,7 +50,7 @@ def preset_table(summary: pd.DataFrame, presets: dict[str, dict[str, Any]]) -> s
 
 
 def pour_table(study: pd.DataFrame, presets: dict[str, dict[str, Any]]) -> str:
-    """Markdown table of the many-pour study (benchmarks/paired_pours.py): per setting and cell
+    """Markdown table of the many-pour study (`snakemake paired_pours`): per setting and cell
     (H, mu, Gamma), mean phi_rigid with its standard error over independent pours, the paired
     difference from the stiffest setting on the same pours and how often the packing differs
     from it, and the error against the rigid limit."""
