@@ -30,6 +30,8 @@ localrules:
 
 # `from_tables: true` (command line only) rebuilds figures from stored tables: no engine rule
 FROM_TABLES = bool(config.pop("from_tables", False))
+# a --configfile's `studies:` section replaces those studies of config/studies.yaml (studies.smk)
+STUDIES_OVERRIDES = config.pop("studies", {})
 try:
     STUDY = tc_config.validate(copy.deepcopy(config), source="config")
     SNAPSHOT_CONFIG = tc_config.snapshot(config, source="config")
