@@ -211,10 +211,14 @@ def settings_table(summary: pd.DataFrame) -> pd.DataFrame:
     return table.sort_values("cpu_per_tap").reset_index(drop=True)
 
 
-def engine_cells(runs: pd.DataFrame) -> pd.DataFrame:
+def engine_cells(runs: pd.DataFrame, volume: str = "measured") -> pd.DataFrame:
     """Per (setting, cell): mean phi and sigma_V^2 = var(V) (ddof 1) over every kept tap of its
     pours, each with its jackknife standard error over pours (leave one pour out), distinct
-    packings, failed (stalled) pours and CPU seconds per kept tap."""
+    packings, failed (stalled) pours and CPU seconds per kept tap. `volume` "rigid" takes
+    phi_rigid and V_rigid (the soft-contact overlaps removed), "measured" phi and V."""
+    if volume not in ("measured", "rigid"):
+        raise ValueError(f"volume = {volume!r}: expected 'measured' or 'rigid'")
+    phi, v = ("phi_rigid", "V_rigid") if volume == "rigid" else ("phi", "V")
     rows = []
     pairs = [(s, g) for _, cell in cell_groups(runs) for s, g in cell.groupby("setting")]
     for setting, g in pairs:
@@ -230,10 +234,11 @@ def engine_cells(runs: pd.DataFrame) -> pd.DataFrame:
                 "restitution_input": first["restitution_input"],
                 "n": int(ok.kept.sum()),
                 "pours": len(ok),
-                "phi_mean": pour_stats.pooled_mean(ok, "phi"),
-                "phi_se": pour_stats.jackknife_se(ok, lambda t: pour_stats.pooled_mean(t, "phi")),
-                "V_var": pour_stats.pooled_var(ok, "V"),
-                "V_var_se": pour_stats.jackknife_se(ok, lambda t: pour_stats.pooled_var(t, "V")),
+                "volume": volume,
+                "phi_mean": pour_stats.pooled_mean(ok, phi),
+                "phi_se": pour_stats.jackknife_se(ok, lambda t: pour_stats.pooled_mean(t, phi)),
+                "V_var": pour_stats.pooled_var(ok, v),
+                "V_var_se": pour_stats.jackknife_se(ok, lambda t: pour_stats.pooled_var(t, v)),
                 "n_distinct": pour_stats.distinct_packings(ok),
                 "stalls": len(g) - len(ok),
                 "cpu_per_tap": float(np.average(ok.cpu_per_tap_kept, weights=ok.kept)),

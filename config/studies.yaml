@@ -57,22 +57,26 @@ studies:
     failures: {allowed: 1000}
     resources: {runtime: 720}
 
-  # LIGGGHTS and LAMMPS tapping the same scenes under the same preset (same seeds, same decks).
+  # LIGGGHTS and LAMMPS tapping the same scenes under the same preset (same seeds, same decks),
+  # at real statistics (issue 15): the paper's scenes (their N, equal total mass), `standard`.
+  # ~7 s per pour per engine here: 40 pours per cell is ~1 core-hour per engine.
   cross_engine:
     description: >
-      Mean phi and sigma_V^2 of both engines per (H, mu, Gamma), jackknife errors over 5 pours of
-      8 kept taps; a pour that stalls (a frictional disk rolling forever) is replaced.
+      Mean phi_rigid and sigma_V^2 (of V_rigid) of both engines per (H, mu, Gamma) on the paper's
+      scenes at the standard preset, jackknife errors over pours (a fresh pour, 1 transient and
+      2 kept taps each; the same pours in both engines); a pour that stalls is replaced.
     gamma_max: 10.0
-    taps: 11
-    transient: 3
-    defaults: {N: 12, disk_mass: 1.0}
+    taps: 3
+    transient: 1
+    volume: rigid
     settings:
-      liggghts: {engine: liggghts}
-      lammps: {engine: lammps}
+      liggghts: {engine: liggghts, preset: standard}
+      lammps: {engine: lammps, preset: standard}
     cells:
       - {H: [1.846, 1.28], mu: [0.5, 1.0e-5], gamma: [2.0, 5.0, 10.0]}
-    pours: {first_seed: 1, seed_step: 1000, count: 5}
-    failures: {allowed: 5, replace: true}
+    pours: {first_seed: 1, seed_step: 1000, count: 40}
+    failures: {allowed: 10, replace: true}
+    resources: {runtime: 720}
 
   # The ablation of the cross-engine check where the engines differ most: frictionless side walls
   # and base, disk-disk friction kept. Needs the decks' wall_mu knob.

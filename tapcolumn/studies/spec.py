@@ -121,6 +121,7 @@ class Study:
     cells: tuple[CellSpec, ...]  # every (setting, cell) of the study, settings first
     base_preset: dict[str, Any]  # the preset the stiffness sweep is defined against
     resources: dict[str, int]
+    volume: str = "measured"  # which volume the summary's phi and sigma_V^2 use
 
     def cell(self, setting: str, cell: str) -> CellSpec:
         for spec in self.cells:
@@ -325,6 +326,7 @@ def build_study(
         cells=tuple(specs),
         base_preset=dict(base["presets"][base_name]),
         resources=dict(raw["resources"]),
+        volume=raw["volume"],
     )
 
 
@@ -392,6 +394,7 @@ def study_record(study: Study) -> dict[str, Any]:
         "description": study.description,
         "settings": list(study.settings),
         "base_preset": study.base_preset,
+        "volume": study.volume,
         "cells": [spec.to_dict() for spec in study.cells],
     }
 

@@ -147,7 +147,8 @@ def cross_engine(
     frictionless walls and base (study cross_engine_walls)."""
     from analysis.figures.cross_engine import cross_engine as plot
 
-    rows = stats.engine_cells(runs)
+    volume = record.get("volume", "measured")
+    rows = stats.engine_cells(runs, volume)
     table = stats.engine_comparison(rows)
     rows.to_csv(out / "cross_engine_chains.csv", index=False)
     table.to_csv(out / "cross_engine.csv", index=False)
@@ -160,6 +161,7 @@ def cross_engine(
         f"(disk mass {mass:g}), {pours} pours x {kept} kept taps after {cell['transient']} "
         f"transient taps per pour, dt = {rows.dt.iloc[0]:.4g} (set by Gamma_max = "
         f"{cell['gamma_max']:g}); total {runs.wall_seconds.sum():.0f} s of engine runs (wall). "
+        f"phi and sigma_V^2 of the {volume} volume. "
         "dphi = LAMMPS - LIGGGHTS, dphi_z = dphi / SE; dVvar_z likewise for sigma_V^2.\n\n"
     )
     md += table[COMPARED].to_markdown(index=False, floatfmt=".4g") + "\n"

@@ -49,6 +49,13 @@ $defs:
         type: integer
         minimum: 0
         default: 0
+      volume:
+        description: >
+          Which volume the summary's phi and sigma_V^2 use - `rigid` (phi_rigid, V_rigid: the
+          soft-contact overlaps removed, the hard-disk volume) or `measured` (the soft column).
+        type: string
+        enum: [measured, rigid]
+        default: measured
       defaults:
         description: Knobs shared by every run of the study; a setting or a cell may override them.
         $ref: "#/$defs/knobs"
