@@ -26,12 +26,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-REPO = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(REPO))
+from tapcolumn import engines, observables
+from tapcolumn.deck import DeckPhysics
+from tapcolumn.render import render_deck
+from tapcolumn.studies import run, spec
 
-from tapcolumn import config as cfg  # noqa: E402
-from tapcolumn import engine, engines, scene  # noqa: E402
-from tapcolumn.render import render_deck  # noqa: E402
+REPO = Path(__file__).resolve().parent.parent
 
 OUT = REPO / "results" / "benchmarks"
 HELPER = Path(__file__).with_name("free_flight_helper.py")
@@ -39,7 +39,7 @@ FLIGHT = "run             ${flight_steps} post no\n"
 PROBE_STEPS = 2000
 
 
-def probe_flight(params: scene.DeckParameters) -> str:
+def probe_flight(params: DeckPhysics) -> str:
     """The deck lines that replace the flight run."""
     return f"""variable        left equal ${{flight_steps}}
 variable        probe equal {PROBE_STEPS}
@@ -73,7 +73,7 @@ def run_liggghts(work: Path) -> tuple[str, float]:
 
 
 def run_deck(
-    params: scene.DeckParameters,
+    params: DeckPhysics,
     gammas: list[float],
     work: Path,
     probe: bool,
@@ -99,7 +99,7 @@ def run_deck(
     if stop_after_flight:
         return {"state": np.loadtxt(work / "flight_end.dump", skiprows=9)}
     assert "TAPCOLUMN_DONE" in stdout, stdout[-2000:]
-    table = engine.parse_run_dir(params, work)
+    table = observables.parse_run_dir(params, work)
     probes = sum(1 for line in stdout.splitlines() if line.startswith("TAPCOLUMN_PROBE"))
     return {
         "cpu": cpu,
@@ -114,9 +114,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--taps", type=int, default=3)
     ap.add_argument("--gamma", type=float, default=20.0)
     args = ap.parse_args(argv)
-    study = cfg.load(REPO / "config.yaml")
-    sc = cfg.derive_scene({"H": 1.846, "mu": 1e-5}, study)
-    params = scene.deck_parameters(sc, study, preset_name="accurate", seed=7, gamma_max=20.0)
+    knobs = {"preset": "accurate", "H": 1.846, "mu": 1e-5, "gamma": args.gamma}
+    params = run.deck_parameters(spec.single_cell(knobs, taps=args.taps), seed=7)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         states = {}
