@@ -49,7 +49,7 @@ def test_readme_pour_table_is_the_study_data():
 
 
 def pour_rows(preset: str) -> pd.DataFrame:
-    """The many-pour study's rows of a built-in preset (benchmarks/paired_pours.py)."""
+    """The many-pour study's rows of a built-in preset (the paired_pours study)."""
     study, p = pd.read_csv(POURS), builtin_presets()[preset]
     return study[
         (study.youngs_modulus == p["youngs_modulus"])

@@ -54,8 +54,8 @@ properties:
   presets:
     description: >
       Accuracy presets: contact stiffness, time step and settling criterion. Measured error of
-      mean phi against the rigid limit over independent pours (benchmarks/paired_pours.py,
-      H = 1.846 and 1.28, both frictions, Gamma = 3 and 10; README tables, checked by
+      mean phi against the rigid limit over independent pours (the paired_pours study,
+      H = 1.846 and 1.28, both frictions, Gamma = 3 and 10; tables in docs/accuracy.md, checked by
       tests/test_presets.py) and engine CPU per tap at H = 1.846, N = 24 (make bench):
       fast (E = 1e7): within 0.002 at Gamma = 3, biased by about +-0.015 at Gamma = 10 at
       H = 1.846; 0.14-1.26 s per tap at Gamma = 1-20; for the minutes-long default study.
