@@ -148,3 +148,29 @@ def test_workflow_declares_every_table_a_figure_writes():
         outputs = importlib.import_module(f"analysis.figures.{name}").OUTPUTS
         assert outputs[:2] == (".png", ".pdf"), name
         assert list(outputs[2:]) == declared.get(name, []), name
+
+
+def test_snakemake_lint_finds_nothing_but_the_documented_venv_choice(tmp_path):
+    """`snakemake --lint` of the whole workflow: the only lint left is 'Specify a conda
+    environment or container' (a pinned venv instead, docs/simulation.md says why)."""
+    proc = subprocess.run(
+        [
+            str(Path(sys.executable).parent / "snakemake"),
+            "--lint",
+            "--snakefile",
+            str(REPO / "Snakefile"),
+            "--directory",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    lints = {
+        line.strip().rstrip(":")
+        for line in (proc.stdout + proc.stderr).splitlines()
+        if line.startswith("    * ")
+    }
+    assert lints == {"* Specify a conda environment or container for each rule."}, lints
+    written = [p for p in tmp_path.rglob("*") if p.is_file() and ".snakemake" not in p.parts]
+    assert not written, f"the lint wrote {written}"  # Snakemake's own log aside
