@@ -240,3 +240,15 @@ def test_tables_carry_the_data_dictionary(smoke_run):
         assert bare != path.read_bytes()  # the metadata is in the file
         frame = pd.read_parquet(path)
         assert pq.read_table(__import__("io").BytesIO(bare)).to_pandas().equals(frame)
+
+
+def test_rules_run_without_the_venv_on_path(tmp_path):
+    """.venv/bin/snakemake with a PATH that lacks the venv (no activated environment): the
+    rules call this Snakemake's own Python, so a job runs and draws its figure."""
+    env = {**os.environ, "PATH": "/usr/bin:/bin"}
+    target = f"{RESULTS}/figures/fig2_analytic.png"
+    proc = subprocess.run(
+        snakemake_cmd(tmp_path, target), capture_output=True, text=True, env=env, timeout=600
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert (tmp_path / target).stat().st_size > 10_000
