@@ -254,7 +254,7 @@ def engine_comparison(rows: pd.DataFrame, a: str = "liggghts", b: str = "lammps"
     first = rows[rows.engine == a].set_index(keys)
     second = rows[rows.engine == b].set_index(keys)
     out = pd.DataFrame(index=first.index)
-    for col in ("phi_mean", "phi_se", "V_var", "V_var_se", "stalls", "cpu_per_tap"):
+    for col in ("pours", "phi_mean", "phi_se", "V_var", "V_var_se", "stalls", "cpu_per_tap"):
         out[f"{col}_{a}"] = first[col]
         out[f"{col}_{b}"] = second[col]
     out["dphi"] = second.phi_mean - first.phi_mean
@@ -353,3 +353,33 @@ def speed_table(runs: pd.DataFrame) -> pd.DataFrame:
     rank = table.preset.map({p: i for i, p in enumerate(presets)})
     order = np.lexsort((table.gamma, -table.mu, rank))
     return table.iloc[order].reset_index(drop=True)
+
+
+def engine_doc_table(table: pd.DataFrame, a: str = "liggghts", b: str = "lammps") -> str:
+    """The cross-engine comparison (engine_comparison's table) as the docs' markdown table.
+
+    One row per (H, mu, N, Gamma): pours, mean phi +- s.e. of each engine, their difference and
+    its z, sigma_V^2 +- s.e. of each and the z of that difference.
+    """
+
+    def pm(mean: float, se: float, digits: int) -> str:
+        return f"{mean:.{digits}f} ± {se:.{digits}f}"
+
+    header = (
+        f"| H | μ | N | Γ | pours | φ {a} | φ {b} | Δφ ({b} − {a}) | z "
+        f"| σ_V² {a} | σ_V² {b} | z(σ_V²) |\n"
+        "|---:|---:|---:|---:|---:|---|---|---|---:|---|---|---:|"
+    )
+    lines = [header]
+    for r in table.sort_values(["H", "mu", "gamma"], ascending=[False, False, True]).itertuples():
+        row = r._asdict()
+        pours = f"{int(row[f'pours_{a}'])}/{int(row[f'pours_{b}'])}"
+        lines.append(
+            f"| {r.H:g} | {r.mu:g} | {int(r.N)} | {r.gamma:g} | {pours} "
+            f"| {pm(row[f'phi_mean_{a}'], row[f'phi_se_{a}'], 4)} "
+            f"| {pm(row[f'phi_mean_{b}'], row[f'phi_se_{b}'], 4)} "
+            f"| {pm(r.dphi, r.dphi_se, 4)} | {r.dphi_z:+.2f} "
+            f"| {pm(row[f'V_var_{a}'], row[f'V_var_se_{a}'], 4)} "
+            f"| {pm(row[f'V_var_{b}'], row[f'V_var_se_{b}'], 4)} | {r.dVvar_z:+.2f} |"
+        )
+    return "\n".join(lines)

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from analysis import presets
+from analysis import presets, studies
 from tapcolumn import config as cfg
 
 REPO = Path(__file__).resolve().parent.parent
@@ -39,6 +39,9 @@ def main() -> int:
     pours = pd.read_csv(DATA / "paired_pours.csv")
     text = replace_table(text, presets.pour_table(pours, builtin))
     readme.write_text(text)
+    cross = REPO / "docs" / "cross_engine.md"
+    comparison = pd.read_csv(DATA / "cross_engine.csv")
+    cross.write_text(replace_table(cross.read_text(), studies.engine_doc_table(comparison)))
     return 0
 
 

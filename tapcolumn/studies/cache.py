@@ -187,7 +187,7 @@ LEGACY = {"phi_rigid": "phi_rigid_mean", "phi": "phi_mean", "gap_code": "gap_cod
 
 
 def from_legacy(runs: pd.DataFrame, study: str = "paired_pours") -> pd.DataFrame:
-    """The run table of the former benchmarks/paired_pours.py (one row per pour: the last of its taps'
+    """The run table of the former paired_pours script (one row per pour: the last of its taps'
     phi_rigid, phi and gap code) in the cache's columns: one kept tap per pour, so its mean is
     that tap's value and its M2 is 0. Columns the old table did not have stay empty."""
     out = runs.rename(columns=LEGACY).copy()

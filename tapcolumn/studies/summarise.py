@@ -58,7 +58,12 @@ STORED = {
         "paired_pours.csv": None,
         "paired_pours_settings.csv": None,
     },
-    "cross_engine": {"cross_engine.md": None},
+    "cross_engine": {
+        "cross_engine.md": None,
+        "cross_engine.csv": None,
+        "cross_engine_chains.csv": None,
+        "runs.csv": "cross_engine_runs.csv",
+    },
     "jitter_exploration": {"jitter_exploration.csv": None},
 }
 
