@@ -327,6 +327,7 @@ def test_engine_comparison_is_the_difference_in_standard_errors():
                 "phi_se": s,
                 "V_var": 1e-3,
                 "V_var_se": 2e-4,
+                "pours": 40,
                 "stalls": 0,
                 "cpu_per_tap": 0.2,
             }
@@ -611,3 +612,49 @@ def test_smoke_study_runs_through_slurm_as_one_job_per_cell(slurm_cluster, smoke
         remote = cache.read_table(f)
         for col in ("seed", "phi_rigid_mean", "V_rigid_mean", "gap_code_last"):
             assert remote[col].tolist() == local[col].tolist(), col
+
+
+def test_engine_cells_take_the_rigid_volume_when_asked():
+    """engine_cells' phi and sigma_V^2 come from phi_rigid / V_rigid with volume="rigid"."""
+    pours = pd.DataFrame(
+        {
+            "setting": "liggghts",
+            "study": "cross_engine",
+            "cell": "c",
+            "engine": "liggghts",
+            "preset": "standard",
+            "dt": 1e-4,
+            "restitution_input": 0.06,
+            "H": 1.28,
+            "mu": 0.5,
+            "N": 17,
+            "gamma": 5.0,
+            "seed": [1, 2, 3],
+            "status": "ok",
+            "kept": 2,
+            "phi_mean": [0.60, 0.61, 0.62],
+            "phi_m2": 0.0,
+            "phi_rigid_mean": [0.63, 0.64, 0.65],
+            "phi_rigid_m2": 0.0,
+            "V_mean": [20.0, 20.0, 20.0],
+            "V_m2": 0.0,
+            "V_rigid_mean": [19.0, 19.0, 19.0],
+            "V_rigid_m2": [0.5, 0.5, 0.5],
+            "n_distinct": 1,
+            "packings": "a",
+            "cpu_per_tap_kept": 1.0,
+            "wall_seconds": 1.0,
+        }
+    )
+    try:
+        rigid = summaries.engine_cells(pours, "rigid").iloc[0]
+        measured = summaries.engine_cells(pours).iloc[0]
+    except KeyError as exc:  # the synthetic pours lack a column the summary needs
+        pytest.fail(f"synthetic pour table incomplete: {exc}")
+    assert rigid.phi_mean == pytest.approx(0.64, abs=1e-12)
+    assert measured.phi_mean == pytest.approx(0.61, abs=1e-12)
+    # three pours x two taps, within-pour M2 0.5 each, equal means: var = 1.5 / 5
+    assert rigid.V_var == pytest.approx(1.5 / 5, rel=1e-12)
+    assert measured.V_var == pytest.approx(0.0, abs=1e-12)
+    with pytest.raises(ValueError, match="volume"):
+        summaries.engine_cells(pours, "soft")
