@@ -26,6 +26,7 @@ from analysis import pour_stats
 from analysis import studies as summaries
 from analysis.rigid_limit import stiffness_sweep
 from tapcolumn import config as cfg
+from tapcolumn import contact
 from tapcolumn.studies import cache, run, spec, sweep
 from tapcolumn.studies.spec import StudyError
 from tapcolumn.studies.summarise import OUTPUTS
@@ -342,13 +343,17 @@ def test_engine_comparison_is_the_difference_in_standard_errors():
 # --- the runner seam, without an engine ------------------------------------------------------
 
 
-def test_seam_builds_the_cross_engine_deck_of_unit_mass_disks():
-    cell = spec.load()["cross_engine"].cell("liggghts", "H1.846_mu0.5_G5")
+def test_seam_builds_the_cross_engine_deck_of_the_papers_scene():
+    """The paper's N = 24 at H = 1.846 (equal total mass 24: unit disks), the standard preset,
+    dt = 0.05 of the Hertz collision time at the hardest impact of Gamma_max = 10."""
+    cell = spec.load()["cross_engine"].cell("lammps", "H1.846_mu0.5_G5")
     params = run.deck_parameters(cell, seed=1)
-    assert params.N == 12 and params.mass == pytest.approx(1.0, rel=1e-12)
-    # cross_engine.md: dt = 0.0001556 at the fast preset, set by Gamma_max = 10
-    assert params.dt == pytest.approx(1.556e-4, rel=5e-4)
-    assert run.tap_intensities(cell, 1) == [5.0] * 11
+    assert params.N == 24 and params.mass == pytest.approx(1.0, rel=1e-12)
+    assert params.preset == "study" and params.youngs == 1.0e8
+    speed = contact.largest_impact_speed(10.0, params.gravity)
+    t_c = contact.shortest_collision_time(params.mass, params.youngs, params.poisson, speed)
+    assert params.dt == pytest.approx(0.05 * t_c, rel=1e-5)
+    assert run.tap_intensities(cell, 1) == [5.0] * 3
 
 
 def test_jittered_taps_are_reproducible_per_pour():
