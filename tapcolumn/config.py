@@ -123,7 +123,8 @@ def _extend_with_defaults(cls: type) -> type:
     return jsonschema.validators.extend(cls, {"properties": set_defaults})
 
 
-_Validator = _extend_with_defaults(jsonschema.Draft202012Validator)
+# JSON Schema 2020-12 validation that also fills each property's default (studies use it too)
+FillingValidator = _extend_with_defaults(jsonschema.Draft202012Validator)
 
 
 def validate(config: dict[str, Any], source: str = "config") -> dict[str, Any]:
@@ -133,7 +134,7 @@ def validate(config: dict[str, Any], source: str = "config") -> dict[str, Any]:
     """
     schema = load_schema()
     builtin_presets = schema["properties"]["presets"]["default"]
-    validator = _Validator(schema)
+    validator = FillingValidator(schema)
     errors = sorted(validator.iter_errors(config), key=lambda e: list(e.absolute_path))
     if errors:
         best = jsonschema.exceptions.best_match(errors)
@@ -257,7 +258,7 @@ def snapshot(raw: dict[str, Any], source: str = "config") -> dict[str, Any]:
     """
     filled = copy.deepcopy(raw)
     validate(copy.deepcopy(raw), source)  # the same checks and one-line errors as any config
-    _Validator(load_schema()).validate(filled)  # fills the schema's defaults in place
+    FillingValidator(load_schema()).validate(filled)  # fills the schema's defaults in place
     filled.setdefault("presets", {})
     return filled
 

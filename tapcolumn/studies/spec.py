@@ -134,21 +134,7 @@ def load_schema() -> dict[str, Any]:
     return cfg.read_yaml(SCHEMA_PATH)
 
 
-def _with_defaults(cls: type) -> type:
-    """A validator that also writes each property's schema default into the instance."""
-    validate_props = cls.VALIDATORS["properties"]
-
-    def set_defaults(validator, properties, instance, schema):  # noqa: ANN001
-        if isinstance(instance, dict):
-            for key, sub in properties.items():
-                if "default" in sub and key not in instance:
-                    instance[key] = copy.deepcopy(sub["default"])
-        yield from validate_props(validator, properties, instance, schema)
-
-    return jsonschema.validators.extend(cls, {"properties": set_defaults})
-
-
-_Validator = _with_defaults(jsonschema.Draft202012Validator)
+_Validator = cfg.FillingValidator
 
 
 def _path(parts: Iterable[Any]) -> str:
