@@ -15,10 +15,14 @@ knowing which engine ran.
   LD_LIBRARY_PATH and then runs the real binary as a child process. `command` skips the launcher
   and runs the real binary itself, so that killing the engine process kills the engine (a
   killed launcher would leave its child running).
+* box2d: the paper's hard-disk method, Box2D 2.3.10 from the PyPI wheel `Box2D` pinned in
+  requirements.txt (a manylinux wheel: no C++ build step). It has no deck and no executable: it
+  runs in this process (`module`, tapcolumn.box2d_engine.run_chain), from the same DeckPhysics.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import shutil
 import sysconfig
@@ -42,6 +46,9 @@ class Engine:
     restart_signature: bytes | None = None
     # restitution coefficients the engine accepts are > this (LIGGGHTS 3.8 refuses e <= 0.05)
     min_restitution: float = 0.0
+    # the module of tapcolumn whose run_chain runs it in this process ("" : an executable)
+    module: str = ""
+    python_package: str = ""  # the package that module needs, for find()
 
 
 ENGINES = {
@@ -65,6 +72,18 @@ ENGINES = {
         templates="lammps",
         log_name="log.lammps",
     ),
+    "box2d": Engine(
+        "box2d",
+        "",
+        (),
+        "`make venv`, i.e. pip install -r requirements.txt (the Box2D==2.3.10 wheel)",
+        title="Box2D 2.3.10",
+        templates="",
+        log_name="log.box2d",
+        restart_signature=b"tapcolumn-box2d-restart",
+        module="tapcolumn.box2d_engine",
+        python_package="Box2D",
+    ),
 }
 
 
@@ -78,8 +97,18 @@ def spec(engine: str) -> Engine:
 
 
 def find(engine: str = "liggghts") -> str:
-    """Path of an executable that runs `engine` as it is (EngineError when there is none)."""
+    """Path of an executable that runs `engine` as it is, or the module of an in-process engine.
+
+    EngineError when there is none.
+    """
     e = spec(engine)
+    if e.module:
+        if importlib.util.find_spec(e.python_package) is None:
+            raise EngineError(
+                f"{engine}: Python package {e.python_package} not installed (install it with "
+                f"{e.install})"
+            )
+        return e.module
     binary = shutil.which(e.executable)
     if binary is None:
         local = Path(sysconfig.get_path("scripts")) / e.executable
@@ -123,6 +152,8 @@ def command(engine: str, deck: str, log: str) -> list[str]:
     Environment variables the engine needs go in front through env(1), so the caller starts the
     command like any other and a kill reaches the engine process itself.
     """
+    if spec(engine).module:
+        raise EngineError(f"{engine}: runs in this process (tapcolumn.segment), not as a command")
     binary = find(engine)
     prefix: list[str] = []
     if spec(engine).name == "lammps" and (direct := _lammps_wheel_binary(binary)):

@@ -9,6 +9,7 @@ failed run is kept as `failed/` beside them, as evidence.
 
 from __future__ import annotations
 
+import importlib
 import math
 import os
 import shutil
@@ -22,7 +23,7 @@ from tapcolumn import engines
 from tapcolumn.deck import DeckFiles, DeckPhysics
 from tapcolumn.engine_log import engine_failure
 from tapcolumn.errors import EngineError
-from tapcolumn.observables import parse_run_dir
+from tapcolumn.observables import parse_run_dir, tap_rows
 from tapcolumn.render import write_deck
 from tapcolumn.restarts import record_restart, validate_restart
 from tapcolumn.scene import check_segment_time_step
@@ -69,8 +70,9 @@ def run_segment(
         raise EngineError(f"scene {params.name}: a segment needs at least one tap")
     if any((not math.isfinite(g)) or g < 0 for g in gammas):
         raise EngineError(f"scene {params.name}: gamma must be finite and >= 0")
-    check_segment_time_step(params, gammas)  # jittered taps may be harder than the deck's dt
     record = engines.spec(engine)
+    if not record.module:  # box2d has its own fixed time step
+        check_segment_time_step(params, gammas)  # jittered taps may be harder than the deck's dt
     engines.find(engine)  # a missing engine fails here, before any scratch directory
     if params.restitution_input <= record.min_restitution:
         raise EngineError(
@@ -91,25 +93,33 @@ def run_segment(
     )
     try:
         (scratch / files.gamma_file).write_text("".join(f"{g:.10g}\n" for g in gammas))
-        write_deck(params, scratch / DECK_FILE, files, engine)
-        screen = scratch / "screen.txt"
-        log = scratch / record.log_name
         context = f"scene {params.name}, taps {first_tap}-{first_tap + len(gammas) - 1}"
-        cpu_before = children_cpu()
-        returncode = run_with_progress(
-            engines.command(engine, DECK_FILE, record.log_name),
-            scratch,
-            screen,
-            len(gammas),
-            progress_label or context,
-        )
-        with open(log, "a") as fh:
-            # the engine's own CPU time; parse_log turns its loop (wall) times into CPU seconds
-            fh.write(f"TAPCOLUMN_CPU {children_cpu() - cpu_before:.6f}\n")
-        text = screen.read_text(errors="replace")
-        if returncode != 0 or "TAPCOLUMN_ERROR" in text or "TAPCOLUMN_DONE" not in text:
-            raise engine_failure(screen, returncode, context, log, restart_in)
-        table = parse_run_dir(params, scratch, record.log_name, files.dump_file, files.overlap_file)
+        if record.module:
+            # in this process (box2d): the same files as a deck run, DECK_FILE its description
+            runner = importlib.import_module(record.module).run_chain
+            physics, start_step, records = runner(params, gammas, scratch, files)
+            table = tap_rows(physics, records, start_step, scratch / files.dump_file, {})
+        else:
+            write_deck(params, scratch / DECK_FILE, files, engine)
+            screen = scratch / "screen.txt"
+            log = scratch / record.log_name
+            cpu_before = children_cpu()
+            returncode = run_with_progress(
+                engines.command(engine, DECK_FILE, record.log_name),
+                scratch,
+                screen,
+                len(gammas),
+                progress_label or context,
+            )
+            with open(log, "a") as fh:
+                # the engine's own CPU time; parse_log turns its loop (wall) times into CPU seconds
+                fh.write(f"TAPCOLUMN_CPU {children_cpu() - cpu_before:.6f}\n")
+            text = screen.read_text(errors="replace")
+            if returncode != 0 or "TAPCOLUMN_ERROR" in text or "TAPCOLUMN_DONE" not in text:
+                raise engine_failure(screen, returncode, context, log, restart_in)
+            table = parse_run_dir(
+                params, scratch, record.log_name, files.dump_file, files.overlap_file
+            )
         if len(table) != len(gammas):
             raise EngineError(f"{context}: engine recorded {len(table)} of {len(gammas)} taps")
         if annotate is not None:

@@ -13,9 +13,9 @@ properties:
     pattern: "^[A-Za-z0-9_.-]+$"
     default: default
   engine:
-    description: DEM engine that runs the decks.
+    description: DEM engine that runs the decks (box2d: the paper's hard-disk Box2D method, run in-process; docs/box2d.md).
     type: string
-    enum: [liggghts, lammps]
+    enum: [liggghts, lammps, box2d]
     default: liggghts
   preset:
     description: Name of the accuracy preset (a key of `presets`) used by every scene.
