@@ -298,6 +298,10 @@ def run_chain(
     step and one record per tap, as tapcolumn.engine_log.parse_log gives them for the decks.
     """
     run_dir = Path(run_dir)
+    if params.tap != "kick":
+        raise EngineError(
+            f"scene {params.name}: tap = {params.tap!r} is not built in engine box2d (kick only)"
+        )
     soft = params
     params = box2d_physics(params, settings)
     context = f"scene {params.name}, taps {files.first_tap}-{files.first_tap + len(gammas) - 1}"

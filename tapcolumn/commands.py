@@ -147,7 +147,9 @@ def _setup_tap(p: argparse.ArgumentParser) -> None:
         metavar="STEPS",
         help="record the largest overlap every STEPS steps (costly; 0 = off)",
     )
-    p.add_argument("--engine", default=None, help="liggghts, lammps or box2d (default: the config's)")
+    p.add_argument(
+        "--engine", default=None, help="liggghts, lammps or box2d (default: the config's)"
+    )
 
 
 @command("tap", _setup_tap)

@@ -13,7 +13,7 @@ properties:
     pattern: "^[A-Za-z0-9_.-]+$"
     default: default
   engine:
-    description: DEM engine that runs the decks (box2d: the paper's hard-disk Box2D method, run in-process; docs/box2d.md).
+    description: DEM engine that runs the decks, or box2d, the paper's hard-disk Box2D method run in-process (docs/box2d.md).
     type: string
     enum: [liggghts, lammps, box2d]
     default: liggghts
