@@ -48,8 +48,10 @@ import json
 import math
 import time
 from collections.abc import Sequence
+from contextlib import ExitStack
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -58,6 +60,7 @@ from tapcolumn.errors import DumpError, EngineError
 
 RESTART_FORMAT = "tapcolumn-box2d-restart 1"
 LOG_NAME = "log.box2d"
+MOVIE_FILE = "movie.dump"  # tapcolumn.segment.MOVIE_FILE
 DESCRIPTION_FILE = "in.tap"  # tapcolumn.segment.DECK_FILE: what was run, as JSON
 LINEAR_SLOP = 0.005  # b2_linearSlop of Box2D 2.3 (b2Settings.h)
 POLYGON_RADIUS = 2.0 * LINEAR_SLOP  # b2_polygonRadius: the skin of edges and polygons
@@ -149,6 +152,7 @@ class Column:
         import Box2D as b2
 
         self.params, self.settings, self.step = params, settings, state.step
+        self.movie: tuple[int, Any] | None = None  # (every so many steps, open movie file)
         world = b2.b2World(gravity=(0.0, 0.0), doSleep=settings.sleeping)
         world.warmStarting = settings.warm_starting
         world.continuousPhysics = settings.continuous
@@ -208,9 +212,17 @@ class Column:
     def run(self, steps: int) -> None:
         s = self.settings
         step = self.world.Step
+        if self.movie is None:
+            for _ in range(steps):
+                step(s.dt, s.velocity_iterations, s.position_iterations)
+            self.step += steps
+            return
+        every, fh = self.movie
         for _ in range(steps):
             step(s.dt, s.velocity_iterations, s.position_iterations)
-        self.step += steps
+            self.step += 1
+            if self.step % every == 0:
+                fh.write(dump_frame(self.params, self.state()))
 
     def add_velocity(self, dvy: float) -> None:
         for b in self.bodies:
@@ -315,23 +327,32 @@ def run_chain(
         "gammas": list(gammas),
     }
     (run_dir / DESCRIPTION_FILE).write_text(json.dumps(description, indent=1, default=str) + "\n")
-    log = open(run_dir / LOG_NAME, "w")  # noqa: SIM115 - closed below, written as the run goes
-    try:
+    with ExitStack() as files_open:
+        log = files_open.enter_context(open(run_dir / LOG_NAME, "w"))
+        dump = files_open.enter_context(open(run_dir / files.dump_file, "w"))
+        movie = None  # every disk every few steps of the taps (figures only)
+        if files.movie_every > 0:
+            movie = files_open.enter_context(open(run_dir / MOVIE_FILE, "w"))
+        # as often in time as the decks' movie_every
+        every = max(1, round(files.movie_every * soft.dt / params.dt))
         log.write(f"# tapcolumn box2d engine: {context}, {json.dumps(asdict(settings))}\n")
-        if files.restart_in:
-            state = read_restart(Path(files.restart_in), params.N)
-        else:
-            column = Column(params, settings, ColumnState.poured(params))
-            column.settle("pour", context)
-            state = column.state()
-            log.write(f"TAPCOLUMN_POURED {state.step}\n")
-        start_step = state.step
-        log.write(f"TAPCOLUMN_START {start_step}\n")
-        records: list[dict[str, float]] = []
-        with open(run_dir / files.dump_file, "w") as dump:
+        log.write(f"timestep {params.dt}\n")  # as the decks echo it (analysis.tap_timeline)
+        try:
+            if files.restart_in:
+                state = read_restart(Path(files.restart_in), params.N)
+            else:
+                column = Column(params, settings, ColumnState.poured(params))
+                column.settle("pour", context)
+                state = column.state()
+                log.write(f"TAPCOLUMN_POURED {state.step}\n")
+            start_step = state.step
+            log.write(f"TAPCOLUMN_START {start_step}\n")
+            records: list[dict[str, float]] = []
             for k, gamma in enumerate(gammas):
                 cpu = time.process_time()
                 column = Column(params, settings, state)
+                if movie is not None:
+                    column.movie = (every, movie)
                 column.kick(float(gamma))
                 checks, sleeps = column.settle("settle", f"{context} (tap {files.first_tap + k})")
                 state = column.state()
@@ -352,8 +373,9 @@ def run_chain(
                     f"{rec['ke_max']:.6g} {rec['y_max']:.6g} {sleeps}\n"
                 )
                 log.flush()
+        except EngineError as exc:  # the evidence in failed/ says why, as a deck's log does
+            log.write(f"TAPCOLUMN_ERROR {exc}\n")
+            raise
         write_restart(state, run_dir / files.restart_out)
         log.write(f"TAPCOLUMN_DONE {state.step}\n")
-    finally:
-        log.close()
     return params, start_step, records

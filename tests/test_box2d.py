@@ -173,3 +173,22 @@ def replace_tap(params: DeckPhysics, tap: str) -> DeckPhysics:
     from dataclasses import replace
 
     return replace(params, tap=tap)
+
+
+@pytest.mark.engine
+def test_box2d_sleeping_is_off_unless_chosen() -> None:
+    """By default no body ever sleeps (the rest criterion decides); with sleeping chosen, a disk
+    resting on the base falls asleep after Box2D's b2_timeToSleep = 0.5 (within 0.1)."""
+    params = b2e.box2d_physics(box2d_scene(H_WIDE, 1, 1e-5))
+    for sleeping in (False, True):
+        state = b2e.ColumnState([H_WIDE / 2], [0.5], [0.0], [0.0], [0.0], [0.0])
+        column = b2e.Column(params, b2e.Box2DSettings(sleeping=sleeping), state)
+        column.gravity(True)
+        steps = 0
+        while column.bodies[0].awake and steps < 1000:
+            column.run(1)
+            steps += 1
+        if sleeping:
+            assert abs(steps * 0.0031 - 0.5) <= 0.1, steps
+        else:
+            assert steps == 1000 and column.bodies[0].awake
