@@ -16,6 +16,7 @@ import jinja2
 from tapcolumn import engines
 from tapcolumn.config import REPO
 from tapcolumn.deck import DeckFiles, DeckPhysics, template_values
+from tapcolumn.errors import EngineError
 
 TEMPLATES = REPO / "templates"
 COMMON = "common"
@@ -24,7 +25,13 @@ TAP_DECK = "tap.in.j2"
 
 def environment(engine: str) -> jinja2.Environment:
     """Templates of `engine`: its effect macros first, then the shared deck skeletons."""
-    folder = engines.spec(engine).templates
+    record = engines.spec(engine)
+    if record.module:
+        raise EngineError(
+            f"engine = {engine!r} runs in this process ({record.module}) and has no deck to "
+            "render (decks: liggghts, lammps)"
+        )
+    folder = record.templates
     return jinja2.Environment(
         loader=jinja2.ChoiceLoader(
             [

@@ -167,6 +167,11 @@ def test_bad_input_gives_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[
     with pytest.raises(EngineError, match="tap = 'sine' is not built in engine box2d") as exc:
         run_segment(sine, [1.0], tmp_path / "s", engine="box2d")
     assert "\n" not in str(exc.value)
+    study = tmp_path / "box2d.yaml"
+    study.write_text("engine: box2d\nscenes:\n  - {H: 1.846, mu: 0.5}\n")
+    code = main(["render", "--config", str(study), "--out", str(tmp_path / "decks")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "has no deck to render" in err[0], err
 
 
 def replace_tap(params: DeckPhysics, tap: str) -> DeckPhysics:
