@@ -20,6 +20,7 @@ import subprocess
 import tempfile
 import time
 from dataclasses import dataclass
+from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -164,6 +165,13 @@ def check_engine(engine: str) -> str:
 
 def engine_version(engine: str) -> str:
     """The engine's version line (informative; 'unknown' when it does not say)."""
+    record = engines.spec(engine)
+    if record.module:  # an in-process engine: its Python package's version
+        try:
+            version = metadata.version(record.python_package)
+        except metadata.PackageNotFoundError:
+            return "unknown"
+        return f"{record.python_package} {version}"
     try:
         out = subprocess.run(
             [engines.find(engine), "-h"], capture_output=True, text=True, timeout=30

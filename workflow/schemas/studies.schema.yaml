@@ -197,7 +197,7 @@ $defs:
       engine:
         description: DEM engine of the runs.
         type: string
-        enum: [liggghts, lammps]
+        enum: [liggghts, lammps, box2d]
       youngs_modulus:
         description: Young's modulus of the Hertz contact.
         type: number
