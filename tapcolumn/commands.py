@@ -12,6 +12,7 @@ import argparse
 import json
 import math
 import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -19,7 +20,7 @@ from typing import Any
 from analysis import bowles_ashwin
 from analysis.figures import draw_figure
 from tapcolumn import config as cfg
-from tapcolumn import layout, render, scene, tables
+from tapcolumn import layout, progress, render, scene, tables
 from tapcolumn.chain import segment
 from tapcolumn.errors import TapcolumnError
 from tapcolumn.segment import MOVIE_FILE, TAPS_FILE, run_segment
@@ -255,6 +256,7 @@ def _segment(args: argparse.Namespace) -> int:
     seg = segment(args.config, args.scene, args.kind, args.instance, args.segment)
     if args.segment > 0 and args.restart is None:
         raise TapcolumnError("--restart is required for every segment after the first")
+    started = time.time()
     table = run_segment(
         seg.physics,
         seg.schedule.gamma_applied.tolist(),
@@ -266,7 +268,13 @@ def _segment(args: argparse.Namespace) -> int:
         keep_dump=seg.config["outputs"]["settled_dumps"],
         annotate=seg.chain_columns,
     )
-    print(f"{seg.label}: {len(table)} taps done, mean phi {table.phi.mean():.4f}", file=sys.stderr)
+    # the wall time is what `tapcolumn status` reads (progress.SEGMENT_DONE_RE): Snakemake
+    # touches a job's outputs at its end, so their mtimes do not say when the segment started
+    print(
+        f"{seg.label}: {len(table)} taps done in {time.time() - started:.1f} s, "
+        f"mean phi {table.phi.mean():.4f}",
+        file=sys.stderr,
+    )
     return 0
 
 
@@ -355,3 +363,28 @@ def _movie(args: argparse.Namespace) -> int:
         file=sys.stderr,
     )
     return 0
+
+
+def _setup_status(p: argparse.ArgumentParser) -> None:
+    p.add_argument("run", help="run name (reads results/<run>/) or a run's directory")
+    p.add_argument("--results", type=Path, default=layout.RESULTS, help="results directory")
+    p.add_argument("--active", action="store_true", help="list only chains started, not done")
+    p.add_argument(
+        "--watch", type=float, default=0.0, metavar="SECONDS", help="repeat every SECONDS"
+    )
+
+
+@command("status", _setup_status)
+def _status(args: argparse.Namespace) -> int:
+    """Print a run's taps done, rate and ETA per chain and for the run (works while it runs)."""
+    root = Path(args.run)
+    if not (root / layout.CONFIG_FILE).is_file():
+        root = layout.run_dir(args.run, args.results)
+    reader = progress.Reader(root)
+    while True:
+        run = reader.read()
+        print("\n".join(progress.report(run, all_chains=not args.active)), flush=True)
+        if args.watch <= 0 or run.done >= run.total:
+            return 0
+        time.sleep(args.watch)
+        print()

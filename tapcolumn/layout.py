@@ -8,6 +8,7 @@ working directory (the repository, for the workflow).
     results/<run>/chains/<scene>/config.yaml         one scene's share of it (its segments' input)
     results/<run>/chains/<scene>/<kind>/i<k>/seg<s>/ one engine segment: deck, log, dump, restart,
                                                      taps.parquet (its rows, chain columns included)
+    results/<run>/logs/simulate/<scene>/<kind>/i<k>/seg<s>.log   a segment job's log (its wall time)
     results/<run>/{taps,steps,timings}.parquet       the tables every figure reads
     results/<run>/figures/                           the figures
 """
@@ -60,6 +61,11 @@ def chain_dir(root: Path, scene: Part, kind: Part, instance: Part) -> Path:
 
 def segment_dir(root: Path, scene: Part, kind: Part, instance: Part, segment: Part) -> Path:
     return chain_dir(root, scene, kind, instance) / f"seg{segment}"
+
+
+def segment_log(root: Path, scene: Part, kind: Part, instance: Part, segment: Part) -> Path:
+    """The log of a segment's job: its progress lines and, last, its taps and wall time."""
+    return root / "logs" / "simulate" / str(scene) / str(kind) / f"i{instance}" / f"seg{segment}.log"
 
 
 @dataclass(frozen=True)

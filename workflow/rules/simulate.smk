@@ -21,7 +21,7 @@ if not FROM_TABLES:
                 else []
             ),
         log:
-            f"{RESULTS}/logs/simulate/{{scene}}/{{kind}}/i{{instance}}/seg{{segment}}.log",
+            str(tc_layout.segment_log(ROOT, "{scene}", "{kind}", "{instance}", "{segment}")),
         threads: 1
         resources:
             mem_mb=500,
