@@ -65,7 +65,8 @@ def segment_dir(root: Path, scene: Part, kind: Part, instance: Part, segment: Pa
 
 def segment_log(root: Path, scene: Part, kind: Part, instance: Part, segment: Part) -> Path:
     """The log of a segment's job: its progress lines and, last, its taps and wall time."""
-    return root / "logs" / "simulate" / str(scene) / str(kind) / f"i{instance}" / f"seg{segment}.log"
+    chain = root / "logs" / "simulate" / str(scene) / str(kind) / f"i{instance}"
+    return chain / f"seg{segment}.log"
 
 
 @dataclass(frozen=True)

@@ -264,5 +264,5 @@ def report(run: RunProgress, all_chains: bool = True) -> Iterator[str]:
     for c in run.chains:
         if not all_chains and c.state in ("done", "waiting"):
             continue
-        taps = f"{c.done}/{c.total}"
-        yield f"{c.name:<{width}}  {taps:>13}  {rate_text(c.rate):>8}  {duration(c.eta):>10}  {c.state}"
+        taps, rate, eta = f"{c.done}/{c.total}", rate_text(c.rate), duration(c.eta)
+        yield f"{c.name:<{width}}  {taps:>13}  {rate:>8}  {eta:>10}  {c.state}"

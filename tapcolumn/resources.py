@@ -39,8 +39,10 @@ STARTUP_SECONDS = 120.0
 # The table was measured on a quiet machine (cpu/wall 0.7-0.98); a loaded or slower node, and
 # the jittered taps, cost more: ask for this multiple of the predicted engine time.
 RUNTIME_MARGIN = 1.5
-# Measured peak RSS of `tapcolumn segment` (Python, pandas, pyarrow, the parsed rows) is about
-# 250 MB for a 10-tap segment; the rows add a few hundred bytes per disk per tap.
+# Measured peak RSS of one engine run by `tapcolumn tap` (Python, pandas, pyarrow, the engine,
+# the parsed rows), H = 1.846, N = 24: 184 MB for 10 taps, 191 MB for 200, i.e. ~1.5 KB per disk
+# per tap. Asked: about twice the start-up footprint (a cgroup also counts the page cache of the
+# files the job writes) plus 2 KB per disk per tap.
 BASE_MEM_MB = 400.0
 MEM_BYTES_PER_DISK_TAP = 2000.0
 
@@ -121,7 +123,7 @@ class SegmentCosts:
     def runtime_minutes(self, scene: str, kind: str, segment: int, attempt: int = 1) -> int:
         """Wall time to request (sbatch --time): margin x predicted + start-up, x attempt."""
         seconds = STARTUP_SECONDS + RUNTIME_MARGIN * self.seconds(scene, kind, segment)
-        return max(1, math.ceil(seconds * attempt / 60.0))
+        return attempt * max(1, math.ceil(seconds / 60.0))
 
     def mem_mb(self, scene: str, kind: str, segment: int, attempt: int = 1) -> int:
         """Memory to request (sbatch --mem): start-up footprint plus the rows, +50 % per retry."""

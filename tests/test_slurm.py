@@ -18,6 +18,9 @@ import pytest
 import yaml
 from slurm_cluster import SlurmCluster, run_snakemake
 
+from tapcolumn import config as cfg
+from tapcolumn.resources import SegmentCosts
+
 REPO = Path(__file__).resolve().parents[1]
 SLURM_PROFILE = REPO / "workflow" / "profiles" / "slurm"
 # Test-only overrides on top of the profile: poll every few seconds instead of the
@@ -179,6 +182,15 @@ def project(workdir: Path, config: Path = SMOKE) -> tuple[str, ...]:
     )
 
 
+def slurm_minutes(limit: str) -> int:
+    """scontrol's TimeLimit ([D-]HH:MM:SS or MM:SS) in minutes."""
+    days, _, clock = limit.rpartition("-")
+    parts = [int(x) for x in clock.split(":")]
+    while len(parts) < 3:
+        parts.insert(0, 0)
+    return int(days or 0) * 1440 + parts[0] * 60 + parts[1] + (parts[2] > 0)
+
+
 def unsettled_config(path: Path) -> Path:
     """config/smoke.yaml under a preset whose settling budget (1000 steps) cannot settle the
     pour: every engine segment stops within seconds with a one-line error (exit 2)."""
@@ -234,10 +246,19 @@ def test_project_workflow_runs_through_slurm(slurm_cluster: SlurmCluster, tmp_pa
     # SLURM records the job FAILED, and the rule's log ends in the engine's one-line error
     assert res_fail.returncode != 0, res_fail.stdout[-6000:]
     assert "Error in rule simulate_segment" in res_fail.stdout, res_fail.stdout[-6000:]
-    failed = slurm_cluster.jobs(workdir=failing)
+    failed = sorted(slurm_cluster.jobs(workdir=failing), key=lambda j: int(j["JobId"]))
     comment = "rule_simulate_segment_wildcards_H1.846_N24_mu0.5_ramp_0_0"
-    assert [j["Comment"] for j in failed] == [comment], failed
-    assert failed[0]["JobState"] == "FAILED" and failed[0]["ExitCode"] != "0:0", failed
+    # the profile's retries: 1 + 2 attempts, each asking for attempt x the predicted runtime
+    retries = yaml.safe_load((SLURM_PROFILE / "config.yaml").read_text())["retries"]
+    assert [j["Comment"] for j in failed] == [comment] * (1 + retries), failed
+    assert all(j["JobState"] == "FAILED" and j["ExitCode"] != "0:0" for j in failed), failed
+    costs = SegmentCosts(cfg.load(unsettled))
+    asked = [
+        costs.runtime_minutes("H1.846_N24_mu0.5", "ramp", 0, attempt)
+        for attempt in range(1, 2 + retries)
+    ]
+    assert [slurm_minutes(j["TimeLimit"]) for j in failed] == asked, failed
+    assert asked == [asked[0] * k for k in range(1, 2 + retries)]
     assert f"SLURM-job '{failed[0]['JobId']}' failed" in res_fail.stdout, res_fail.stdout[-6000:]
     log = failing / "results/smoke/logs/simulate/H1.846_N24_mu0.5/ramp/i0/seg0.log"
     lines = log.read_text().strip().splitlines()

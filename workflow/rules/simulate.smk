@@ -4,6 +4,9 @@
 
 
 if not FROM_TABLES:
+    from tapcolumn import resources as tc_resources
+
+    SEGMENT_COSTS = tc_resources.SegmentCosts(STUDY)
 
     rule simulate_segment:
         input:
@@ -23,9 +26,16 @@ if not FROM_TABLES:
         log:
             str(tc_layout.segment_log(ROOT, "{scene}", "{kind}", "{instance}", "{segment}")),
         threads: 1
+        # from the segment's predicted engine time at its Gamma values (tapcolumn/resources.py),
+        # so a Gamma = 20 segment at `accurate` asks for ~100 min and a Gamma = 1 one for ~10;
+        # each retry (profile `retries`) asks for attempt x the time and +50 % memory
         resources:
-            mem_mb=500,
-            runtime=60,
+            mem_mb=lambda wc, attempt: SEGMENT_COSTS.mem_mb(
+                wc.scene, wc.kind, int(wc.segment), attempt
+            ),
+            runtime=lambda wc, attempt: SEGMENT_COSTS.runtime_minutes(
+                wc.scene, wc.kind, int(wc.segment), attempt
+            ),
         params:
             tapcolumn=TAPCOLUMN,
             restart=lambda wc, input: (
