@@ -266,6 +266,7 @@ def _segment(args: argparse.Namespace) -> int:
         engine=seg.config["engine"],
         progress_label=seg.label,
         keep_dump=seg.config["outputs"]["settled_dumps"],
+        engine_log=seg.config["outputs"]["engine_logs"],
         annotate=seg.chain_columns,
     )
     # the wall time is what `tapcolumn status` reads (progress.SEGMENT_DONE_RE): Snakemake

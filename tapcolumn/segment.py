@@ -9,6 +9,7 @@ failed run is kept as `failed/` beside them, as evidence.
 
 from __future__ import annotations
 
+import gzip
 import math
 import os
 import shutil
@@ -33,13 +34,27 @@ DECK_FILE = "in.tap"
 MOVIE_FILE = "movie.dump"  # written only when movie_every > 0 (figures only)
 
 
-def outputs(engine: str = "liggghts", keep_dump: bool = True) -> tuple[str, ...]:
+ENGINE_LOGS = ("keep", "compress", "failed_only")  # config outputs.engine_logs
+
+
+def kept_log(engine: str = "liggghts", engine_log: str = "keep") -> tuple[str, ...]:
+    """The engine log a finished segment keeps: as written, gzipped, or none (a failed one's
+    scratch directory keeps it as written, in failed/)."""
+    if engine_log not in ENGINE_LOGS:
+        raise EngineError(f"outputs.engine_logs = {engine_log!r}: not one of {ENGINE_LOGS}")
+    name = engines.spec(engine).log_name
+    return {"keep": (name,), "compress": (f"{name}.gz",), "failed_only": ()}[engine_log]
+
+
+def outputs(
+    engine: str = "liggghts", keep_dump: bool = True, engine_log: str = "keep"
+) -> tuple[str, ...]:
     """Files a finished segment leaves, in the order they are moved into place (taps last)."""
     files = DeckFiles()
     dump = (files.dump_file,) if keep_dump else ()
     return (
         DECK_FILE,
-        engines.spec(engine).log_name,
+        *kept_log(engine, engine_log),
         *dump,
         files.restart_out,
         TAPS_FILE,
@@ -58,6 +73,7 @@ def run_segment(
     monitor_overlap_every: int = 0,
     movie_every: int = 0,
     keep_dump: bool = True,
+    engine_log: str = "keep",
     annotate: Callable[[pd.DataFrame], pd.DataFrame] | None = None,
 ) -> pd.DataFrame:
     """Run `gammas` taps in one engine process; on success out_dir holds `outputs(engine)`.
@@ -71,6 +87,7 @@ def run_segment(
         raise EngineError(f"scene {params.name}: gamma must be finite and >= 0")
     check_segment_time_step(params, gammas)  # jittered taps may be harder than the deck's dt
     record = engines.spec(engine)
+    kept_log(engine, engine_log)  # a bad setting fails before the engine runs
     engines.find(engine)  # a missing engine fails here, before any scratch directory
     if params.restitution_input <= record.min_restitution:
         raise EngineError(
@@ -115,6 +132,9 @@ def run_segment(
         if annotate is not None:
             table = annotate(table)
         table.to_parquet(scratch / TAPS_FILE, index=False)
+        if engine_log == "compress":  # its rows are parsed: nothing reads it again but a person
+            with open(log, "rb") as src, gzip.open(f"{log}.gz", "wb", compresslevel=6) as dst:
+                shutil.copyfileobj(src, dst)
         if movie_every > 0:
             if not (scratch / MOVIE_FILE).is_file():
                 raise EngineError(f"{context}: movie_every > 0 but the deck wrote no {MOVIE_FILE}")
@@ -124,7 +144,7 @@ def run_segment(
         restart_check = record_restart(scratch / files.restart_out)
         os.replace(restart_check, out_dir / restart_check.name)
         # taps.parquet last: its presence marks the segment finished
-        for name in outputs(engine, keep_dump):
+        for name in outputs(engine, keep_dump, engine_log):
             os.replace(scratch / name, out_dir / name)
         if (scratch / files.overlap_file).exists():
             os.replace(scratch / files.overlap_file, out_dir / files.overlap_file)

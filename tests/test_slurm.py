@@ -136,8 +136,10 @@ def test_workflow_runs_through_slurm(slurm_cluster: SlurmCluster, tmp_path: Path
     assert res_fail.returncode != 0, res_fail.stdout[-6000:]
     assert "Error in rule boom" in res_fail.stdout, res_fail.stdout[-6000:]
     boom = [j for j in slurm_cluster.jobs(workdir=remote) if j.get("Comment") == "rule_boom"]
-    assert len(boom) == 1 and boom[0]["JobState"] == "FAILED", boom
-    assert boom[0]["ExitCode"] != "0:0", boom
+    # submitted once and resubmitted `retries` times (the profile's), failing each time
+    retries = yaml.safe_load((SLURM_PROFILE / "config.yaml").read_text())["retries"]
+    assert len(boom) == 1 + retries and {j["JobState"] for j in boom} == {"FAILED"}, boom
+    assert all(j["ExitCode"] != "0:0" for j in boom), boom
     assert f"SLURM-job '{boom[0]['JobId']}' failed" in res_fail.stdout, res_fail.stdout[-6000:]
     # the rule really ran (and failed) inside the SLURM job; its log is kept on failure
     boom_log = remote / ".snakemake" / "slurm_logs" / "rule_boom" / f"{boom[0]['JobId']}.log"

@@ -5,6 +5,7 @@
 
 if not FROM_TABLES:
     from tapcolumn import resources as tc_resources
+    from tapcolumn import segment as tc_segment
 
     SEGMENT_COSTS = tc_resources.SegmentCosts(STUDY)
 
@@ -16,7 +17,12 @@ if not FROM_TABLES:
             taps=SEGMENT_TAPS,
             restart=f"{SEGMENT_DIR}/final.restart",
             restart_check=f"{SEGMENT_DIR}/final.restart.check",
-            engine_log=f"{SEGMENT_DIR}/{ENGINE_LOG}",
+            engine_log=[
+                f"{SEGMENT_DIR}/{name}"
+                for name in tc_segment.kept_log(
+                    STUDY["engine"], STUDY["outputs"]["engine_logs"]
+                )
+            ],
             deck=f"{SEGMENT_DIR}/in.tap",
             dump=(
                 [f"{SEGMENT_DIR}/settled.dump"]

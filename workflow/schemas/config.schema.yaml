@@ -178,6 +178,15 @@ properties:
         description: Keep the settled-state dump of every tap (needed for Fig. 1 and gap statistics).
         type: boolean
         default: true
+      engine_logs:
+        description: >
+          The engine log of a finished segment, once its rows are written: `keep` it as written,
+          `compress` it (gzip, about 10x smaller; nothing in the workflow reads it again), or keep
+          it only for `failed_only` segments (a failed segment's log is always kept, in failed/).
+          The animation's one-tap run keeps its log whatever this says (the movie reads it).
+        type: string
+        enum: [keep, compress, failed_only]
+        default: compress
 required: [scenes]
 
 $defs:
