@@ -46,6 +46,8 @@ CHAIN_CONFIG = {
         "taps_averaged": 1,
         "taps_per_job": 3,
     },
+    # the damage tests re-parse a finished segment's log as the engine wrote it
+    "outputs": {"engine_logs": "keep"},
 }
 FINISHED = (
     "taps.parquet",
