@@ -4,6 +4,10 @@
 
 
 if not FROM_TABLES:
+    from tapcolumn import resources as tc_resources
+    from tapcolumn import segment as tc_segment
+
+    SEGMENT_COSTS = tc_resources.SegmentCosts(STUDY)
 
     rule simulate_segment:
         input:
@@ -13,7 +17,12 @@ if not FROM_TABLES:
             taps=SEGMENT_TAPS,
             restart=f"{SEGMENT_DIR}/final.restart",
             restart_check=f"{SEGMENT_DIR}/final.restart.check",
-            engine_log=f"{SEGMENT_DIR}/{ENGINE_LOG}",
+            engine_log=[
+                f"{SEGMENT_DIR}/{name}"
+                for name in tc_segment.kept_log(
+                    STUDY["engine"], STUDY["outputs"]["engine_logs"]
+                )
+            ],
             deck=f"{SEGMENT_DIR}/in.tap",
             dump=(
                 [f"{SEGMENT_DIR}/settled.dump"]
@@ -21,11 +30,18 @@ if not FROM_TABLES:
                 else []
             ),
         log:
-            f"{RESULTS}/logs/simulate/{{scene}}/{{kind}}/i{{instance}}/seg{{segment}}.log",
+            str(tc_layout.segment_log(ROOT, "{scene}", "{kind}", "{instance}", "{segment}")),
         threads: 1
+        # from the segment's predicted engine time at its Gamma values (tapcolumn/resources.py),
+        # so a Gamma = 20 segment at `accurate` asks for ~100 min and a Gamma = 1 one for ~10;
+        # each retry (profile `retries`) asks for attempt x the time and +50 % memory
         resources:
-            mem_mb=500,
-            runtime=60,
+            mem_mb=lambda wc, attempt: SEGMENT_COSTS.mem_mb(
+                wc.scene, wc.kind, int(wc.segment), attempt
+            ),
+            runtime=lambda wc, attempt: SEGMENT_COSTS.runtime_minutes(
+                wc.scene, wc.kind, int(wc.segment), attempt
+            ),
         params:
             tapcolumn=TAPCOLUMN,
             restart=lambda wc, input: (
