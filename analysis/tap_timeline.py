@@ -15,7 +15,8 @@ import re
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-_TIMESTEP_RE = re.compile(r"^timestep\s+(\S+)", re.M)
+# the deck's start record carries dt (decks run with `echo none`); older logs echo `timestep`
+_TIMESTEP_RE = re.compile(r"^(?:timestep\s+|TAPCOLUMN_START \d+ dt )(\S+)", re.M)
 _START_RE = re.compile(r"^TAPCOLUMN_START (\d+)", re.M)
 
 
