@@ -1,0 +1,62 @@
+"""The stored cross-engine check (data/studies/cross_engine*.csv): it is what the summary code
+makes of the stored pours, the docs show it, and the two engines agree on the paper's scenes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from analysis import studies
+
+REPO = Path(__file__).resolve().parent.parent
+DATA = REPO / "data" / "studies"
+
+
+@pytest.fixture(scope="module")
+def stored() -> dict[str, pd.DataFrame]:
+    return {
+        name: pd.read_csv(DATA / f"cross_engine{suffix}.csv")
+        for name, suffix in (("runs", "_runs"), ("chains", "_chains"), ("comparison", ""))
+    }
+
+
+def test_stored_chains_are_the_summary_of_the_stored_pours(stored):
+    rows = studies.engine_cells(stored["runs"], "rigid")
+    merged = rows.merge(stored["chains"], on=["setting", "H", "mu", "gamma"], suffixes=("", "_s"))
+    assert len(merged) == len(stored["chains"]) == 24
+    for col in ("phi_mean", "phi_se", "V_var", "V_var_se"):
+        assert np.allclose(merged[col], merged[f"{col}_s"], rtol=1e-12, atol=0.0), col
+    comparison = studies.engine_comparison(rows)
+    assert np.allclose(
+        comparison.sort_values(["H", "mu", "gamma"]).dphi_z,
+        stored["comparison"].sort_values(["H", "mu", "gamma"]).dphi_z,
+        rtol=1e-12,
+    )
+
+
+def test_same_pours_in_both_engines(stored):
+    runs = stored["runs"]
+    seeds = runs.groupby(["engine", "cell"]).seed.apply(lambda s: tuple(sorted(s)))
+    assert seeds.loc["liggghts"].equals(seeds.loc["lammps"])
+    assert (runs.groupby(["engine", "cell"]).size() >= 40).all()
+
+
+def test_engines_agree_within_two_standard_errors_on_every_scene(stored):
+    """The one frictional law (no tangential damping): |z| < 2 for phi_rigid and sigma_V^2 in
+    all 12 cells; with LIGGGHTS' uncapped damping H = 1.28, mu = 0.5 was at |z| up to 9.9."""
+    table = stored["comparison"]
+    assert len(table) == 12
+    assert (table.dphi_z.abs() < 2.0).all(), table[["H", "mu", "gamma", "dphi_z"]]
+    assert (table.dVvar_z.abs() < 2.0).all(), table[["H", "mu", "gamma", "dVvar_z"]]
+    narrow = table[table.H == 1.28]
+    assert (narrow.dphi.abs() < 0.001).all()
+
+
+def test_docs_table_is_the_stored_comparison(stored):
+    table = studies.engine_doc_table(stored["comparison"])
+    assert table in (REPO / "docs" / "cross_engine.md").read_text(), (
+        "regenerate it: .venv/bin/python benchmarks/readme_tables.py"
+    )
