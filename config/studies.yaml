@@ -64,7 +64,8 @@ studies:
     description: >
       Mean phi_rigid and sigma_V^2 (of V_rigid) of both engines per (H, mu, Gamma) on the paper's
       scenes at the standard preset, jackknife errors over pours (a fresh pour, 1 transient and
-      2 kept taps each; the same pours in both engines); a pour that stalls is replaced.
+      2 kept taps each; the same pours in both engines) until the s.e. of mean phi_rigid is
+      <= 0.003; a pour that stalls is replaced.
     gamma_max: 10.0
     taps: 3
     transient: 1
@@ -74,7 +75,11 @@ studies:
       lammps: {engine: lammps, preset: standard}
     cells:
       - {H: [1.846, 1.28], mu: [0.5, 1.0e-5], gamma: [2.0, 5.0, 10.0]}
-    pours: {first_seed: 1, seed_step: 1000, count: 40}
+    # rounds of 20 pours until the s.e. of mean phi_rigid is <= 0.003 (at least 40): H = 1.28
+    # reaches it at 40, H = 1.846 needs ~100-160
+    pours:
+      {first_seed: 1, seed_step: 1000, target_sem: 0.003, of: phi_rigid_mean, min: 40, max: 160,
+       round: 20}
     failures: {allowed: 10, replace: true}
     resources: {runtime: 720}
 
