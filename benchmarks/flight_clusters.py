@@ -22,8 +22,9 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from free_flight_probe import FLIGHT, run_liggghts  # this script's sibling (benchmarks/)
+from free_flight_probe import run_liggghts  # this script's sibling (benchmarks/)
 
+from tapcolumn.deck import DeckFiles
 from tapcolumn.render import render_deck
 from tapcolumn.studies import run, spec
 
@@ -40,10 +41,7 @@ def flight_end_state(mu: float, gamma: float, work: Path) -> pd.DataFrame:
     knobs = {"preset": "accurate", "H": 1.846, "mu": mu, "gamma": gamma}
     params = run.deck_parameters(spec.single_cell(knobs, taps=1), seed=7)
     (work / "gammas.txt").write_text(f"{gamma}\n")
-    deck = render_deck(params)
-    assert deck.count(FLIGHT) == 1, "the tap deck's flight run changed"
-    dump = "write_dump      all custom flight_end.dump id x y vx vy omegaz modify sort id\nquit\n"
-    (work / "in.tap").write_text(deck.replace(FLIGHT, FLIGHT + dump))
+    (work / "in.tap").write_text(render_deck(params, DeckFiles(flight_end_dump="flight_end.dump")))
     stdout, _ = run_liggghts(work)
     if not (work / "flight_end.dump").exists():
         raise SystemExit(f"liggghts stopped before the flight ended: {stdout[-500:]}")

@@ -27,7 +27,7 @@ import numpy as np
 import pandas as pd
 
 from tapcolumn import engines, observables
-from tapcolumn.deck import DeckPhysics
+from tapcolumn.deck import DeckFiles, DeckPhysics
 from tapcolumn.render import render_deck
 from tapcolumn.studies import run, spec
 
@@ -81,19 +81,12 @@ def run_deck(
 ) -> dict:
     work.mkdir(parents=True)
     (work / "gammas.txt").write_text("".join(f"{g}\n" for g in gammas))
-    deck = render_deck(params)
+    files = DeckFiles(flight_end_dump="flight_end.dump" if stop_after_flight else "")
+    deck = render_deck(params, files)
     assert deck.count(FLIGHT) == 1, "the tap deck's flight run changed"
     if probe:
+        # the prototype itself: the flight run replaced by probes (not a deck feature, issue 17)
         deck = deck.replace(FLIGHT, probe_flight(params))
-    if stop_after_flight:
-        flight_end = (
-            "write_dump      all custom flight_end.dump id x y vx vy modify sort id format "
-            '"%d %.17g %.17g %.17g %.17g"\nquit\n'
-        )
-        marker = "velocity        all set NULL -${v0} NULL sum yes\n"
-        first = deck.index(marker)
-        second = deck.index(marker, first + len(marker))
-        deck = deck[:second] + flight_end + deck[second:]
     (work / "in.tap").write_text(deck)
     stdout, cpu = run_liggghts(work)
     if stop_after_flight:

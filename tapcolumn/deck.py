@@ -75,6 +75,8 @@ class DeckFiles:
     monitor_overlap_every: int = 0
     # every disk every movie_every steps of the taps to movie.dump (figures only; 0 = off)
     movie_every: int = 0
+    # the state at the end of the first flight to this file, then stop (flight measurements)
+    flight_end_dump: str = ""
 
 
 def template_values(physics: DeckPhysics, files: DeckFiles | None = None) -> dict[str, Any]:

@@ -84,3 +84,21 @@ def test_moving_meshes_only_in_no_default_scene():
     study = cfg.load(REPO / "config.yaml")
     for path, text in render_all(study, REPO / "decks").items():
         assert "move/mesh" not in text and "mesh/surface" not in text, path
+
+
+@pytest.mark.parametrize("engine", ["liggghts", "lammps"])
+def test_flight_end_dump_stops_right_after_the_first_flight(engine):
+    """The flight measurements' knob: the state dumped between the flight run and the landing
+    kick, then `quit`; without it the deck has neither (nothing else changes)."""
+    from tapcolumn.deck import DeckFiles
+
+    study = cfg.load(REPO / "config.yaml")
+    physics = scene.deck_physics(study["scenes"][0], study)
+    plain = commands(render_deck(physics, engine=engine))
+    probed = commands(render_deck(physics, DeckFiles(flight_end_dump="end.dump"), engine))
+    flight = next(i for i, c in enumerate(probed) if c.startswith("run") and "flight_steps" in c)
+    assert probed[flight + 1].startswith("write_dump") and " end.dump " in probed[flight + 1]
+    assert probed[flight + 2] == "quit"
+    assert probed[flight + 3].startswith("velocity") and "-${v0}" in probed[flight + 3]
+    assert [c for i, c in enumerate(probed) if i not in (flight + 1, flight + 2)] == plain
+    assert not any(c == "quit" for c in plain)
