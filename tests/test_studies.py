@@ -572,7 +572,10 @@ def test_every_study_target_runs_at_tiny_size(tmp_path):
         in (out / "cross_engine" / "cross_engine.md").read_text()
     )
     jitter = pd.read_csv(out / "jitter_exploration" / "jitter_exploration.csv")
-    assert jitter.eps.tolist() == [0.0, 0.3] and jitter.within_chain_share.between(0, 1).all()
+    assert jitter.eps.tolist() == [0.0, 0.3]
+    # a share of the variance: in [0, 1], or undefined (NaN) when no tap differs at all
+    share = jitter.within_chain_share
+    assert (share.between(0, 1) | (share.isna() & (jitter.phi_sem_pours == 0))).all(), jitter
     cost = pd.read_csv(out / "cost_vs_n" / "cost_vs_n.csv")
     assert cost.status.tolist() == ["ok", "ok"] and (cost.us_per_disk_step > 0).all()
     speed = pd.read_csv(out / "engine_speed" / "engine_speed.csv").set_index("gamma")
