@@ -38,10 +38,14 @@ def test_stored_chains_are_the_summary_of_the_stored_pours(stored):
 
 
 def test_same_pours_in_both_engines(stored):
+    """Both engines tap the same pours: one seed sequence, each (engine, cell) a prefix of it of
+    at least 40 pours (the adaptive plan may stop the two engines at different rounds)."""
     runs = stored["runs"]
-    seeds = runs.groupby(["engine", "cell"]).seed.apply(lambda s: tuple(sorted(s)))
-    assert seeds.loc["liggghts"].equals(seeds.loc["lammps"])
-    assert (runs.groupby(["engine", "cell"]).size() >= 40).all()
+    for cell, g in runs.groupby("cell"):
+        seeds = {e: sorted(s.seed) for e, s in g.groupby("engine")}
+        short, long = sorted(seeds.values(), key=len)
+        assert len(seeds) == 2 and len(short) >= 40, cell
+        assert long[: len(short)] == short, cell
 
 
 def test_engines_agree_within_two_standard_errors_on_every_scene(stored):
