@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from analysis import bowles_ashwin
-from analysis.figures import draw_figure
+from analysis.figures import draw_figure, figure_reads
 from tapcolumn import config as cfg
 from tapcolumn import layout, progress, render, scene, tables
 from tapcolumn.chain import segment
@@ -84,7 +84,12 @@ def _analytic(args: argparse.Namespace) -> int:
 def _setup_figure(p: argparse.ArgumentParser) -> None:
     p.add_argument("name", help="figure module in analysis.figures (e.g. fig3_phi_gamma)")
     p.add_argument("--steps", type=Path, help="steps.parquet")
-    p.add_argument("--taps", type=Path, help="taps.parquet")
+    p.add_argument("--taps", type=Path, help="taps.parquet (a run's dataset, or one file)")
+    p.add_argument(
+        "--lists",
+        type=Path,
+        help="taps_lists.parquet (default: beside a --taps dataset, when there)",
+    )
     p.add_argument("--out", type=Path, required=True, help="output stem (writes .png and .pdf)")
     p.add_argument("--option", action="append", default=[], metavar="KEY=VALUE")
 
@@ -99,8 +104,22 @@ def _figure(args: argparse.Namespace) -> int:
         if not sep:
             raise TapcolumnError(f"figure {args.name}: --option {option!r}: expected KEY=VALUE")
         options[key] = value
-    paths = {"steps": args.steps, "taps": args.taps}
-    stored = {key: tables.read_table(path) for key, path in paths.items() if path is not None}
+    try:
+        reads = figure_reads(args.name, options)
+    except ValueError as exc:
+        raise TapcolumnError(str(exc)) from None
+    stored: dict[str, Any] = {}
+    if args.steps is not None and "steps" in reads.tables:
+        stored["steps"] = tables.read_table(args.steps)
+    if args.taps is not None and "taps" in reads.tables:
+        lists = args.lists
+        beside = args.taps.with_name(layout.table(Path(), "taps_lists").name)
+        if lists is None and args.taps.is_dir() and beside.exists():
+            lists = beside
+        # only the columns and rows the figure declares: a run's taps never load whole
+        stored["taps"] = tables.read_taps(
+            args.taps, reads.columns, reads.rows, reads.reduce, lists=lists
+        )
     try:
         written = draw_figure(args.name, **stored, out=args.out, options=options)
     except ValueError as exc:  # one line, already "figure <name>: ..."
@@ -284,33 +303,48 @@ def _segment(args: argparse.Namespace) -> int:
 def _setup_tables(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", type=Path, required=True)
     p.add_argument("--results", type=Path, required=True, help="results/<run> directory")
-    p.add_argument("--taps", type=Path, required=True, help="taps.parquet to write")
+    p.add_argument("--taps", type=Path, required=True, help="taps.parquet dataset to write")
+    p.add_argument(
+        "--lists",
+        type=Path,
+        help="taps_lists.parquet dataset to write (default: beside --taps)",
+    )
     p.add_argument("--steps", type=Path, required=True, help="steps.parquet to write")
     p.add_argument("--timings", type=Path, required=True, help="timings.parquet to write")
 
 
 @command("tables", _setup_tables)
 def _tables(args: argparse.Namespace) -> int:
-    """Assemble results/<run>/taps.parquet (all taps) and steps.parquet (per Gamma step)."""
+    """Build results/<run>/taps.parquet (all taps) and steps.parquet, one chain at a time."""
 
     config = cfg.load(args.config)
-    taps, steps, timings = tables.assemble(config, layout.segment_tables(config, args.results))
-    tables.write_table_atomic(taps, args.taps, "taps")
-    tables.write_table_atomic(steps, args.steps, "steps")
-    tables.write_table_atomic(timings, args.timings, "timings")
-    print(f"{args.taps}: {len(taps)} taps; {args.steps}: {len(steps)} steps", file=sys.stderr)
+    lists = args.lists or args.taps.with_name(layout.table(Path(), "taps_lists").name)
+    written = tables.write_run_tables(
+        config,
+        tables.chain_tables(config, args.results),
+        taps=args.taps,
+        lists=lists,
+        steps=args.steps,
+        timings=args.timings,
+    )
+    print(
+        f"{args.taps}: {written.taps} taps of {written.chains} chains; "
+        f"{args.steps}: {written.steps} steps",
+        file=sys.stderr,
+    )
     return 0
 
 
 def _setup_compare(p: argparse.ArgumentParser) -> None:
-    p.add_argument("first", type=Path, help="a parquet table")
+    p.add_argument("first", type=Path, help="a parquet table (file or dataset directory)")
     p.add_argument("second", type=Path, help="the table to compare it with")
 
 
 @command("compare-tables", _setup_compare)
 def _compare_tables(args: argparse.Namespace) -> int:
     """Exit 0 when two parquet tables hold the same data byte for byte, field metadata aside."""
-    if tables.data_bytes(args.first) != tables.data_bytes(args.second):
+    # digests read one row group at a time: a run's taps dataset compares in bounded memory
+    if tables.data_digest(args.first) != tables.data_digest(args.second):
         raise TapcolumnError(f"{args.first} and {args.second} hold different data")
     print(f"{args.first} and {args.second}: same data")
     return 0

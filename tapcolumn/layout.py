@@ -9,7 +9,11 @@ working directory (the repository, for the workflow).
     results/<run>/chains/<scene>/<kind>/i<k>/seg<s>/ one engine segment: deck, log, dump, restart,
                                                      taps.parquet (its rows, chain columns included)
     results/<run>/logs/simulate/<scene>/<kind>/i<k>/seg<s>.log   a segment job's log (its wall time)
-    results/<run>/{taps,steps,timings}.parquet       the tables every figure reads
+    results/<run>/taps.parquet/                      the taps' scalar columns: a parquet dataset,
+                                                     <protocol>/<scene>/<kind>/part-0.parquet
+                                                     (one row group per chain; tapcolumn.tables)
+    results/<run>/taps_lists.parquet/                their list columns (heights, xs), same layout
+    results/<run>/{steps,timings}.parquet            the per-step and engine-cost tables
     results/<run>/figures/                           the figures
 """
 
@@ -25,7 +29,8 @@ from tapcolumn import protocol
 RESULTS = Path("results")
 CONFIG_FILE = "config.yaml"  # a run's (or a scene's) config as its jobs read it
 SEGMENT_TAPS = "taps.parquet"  # a segment's rows; its presence marks the segment finished
-TABLES = ("taps", "steps", "timings")
+TABLES = ("taps", "taps_lists", "steps", "timings")
+DATASETS = ("taps", "taps_lists")  # directories of parquet files, the others single files
 
 # Path parts may be Snakemake wildcards ("{scene}"), so the rules' patterns come from here too.
 Part = str | int
@@ -41,7 +46,7 @@ def run_config(root: Path) -> Path:
 
 
 def table(root: Path, name: str) -> Path:
-    """results/<run>/<name>.parquet for name in TABLES."""
+    """results/<run>/<name>.parquet for name in TABLES (a directory for name in DATASETS)."""
     if name not in TABLES:
         raise ValueError(f"table {name!r} is not one of {', '.join(TABLES)}")
     return root / f"{name}.parquet"

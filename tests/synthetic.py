@@ -180,3 +180,136 @@ def bottom_biased_codes(
     w = np.exp(-strength * (score - score.min()))
     rows = arr[rng.choice(len(arr), size=size, p=w / w.sum())]
     return ["".join("s" if b else "z" for b in r) for r in rows]
+
+
+# -- segment tables: what `tapcolumn segment` writes, for the tables stage without an engine ------
+
+SEGMENT_COLUMNS = (
+    *("scene", "H", "N", "mu", "preset", "tap", "gamma", "phi", "V", "phi_rigid", "V_rigid"),
+    *("n_stacked", "max_gap", "gap_code", "on_model", "settle_time", "sleeps", "steps"),
+    *("pair_overlap", "wall_overlap", "max_overlap", "ke_max", "cpu_seconds", "order_ok"),
+    *("heights", "xs", "run", "protocol", "kind", "frictional", "instance", "segment"),
+    *("cycle", "step", "direction", "gamma_nominal"),
+)
+"""The columns of a segment's taps.parquet, in its order (tapcolumn.chain.Segment.chain_columns)."""
+
+
+@lru_cache(maxsize=16)
+def _schedule(kind: str, protocol_items: tuple, steady_items: tuple) -> pd.DataFrame:
+    from tapcolumn import protocol
+
+    config = {"protocol": dict(protocol_items), "steady": dict(steady_items)}
+    return protocol.schedule(kind, config)
+
+
+def segment_table(config: dict, scene: dict, kind: str, instance: int, segment: int):
+    """A synthetic segment table (pyarrow) with the real one's columns and types, vectorised.
+
+    Gaps are stacked (1) or zigzag (sqrt((2 - H) H)) with a Gamma-dependent probability, so
+    phi, V, gap_code, n_stacked, heights and xs agree with each other as the engine's do; soft
+    volumes are 1e-3 sigma^2 per disk below the rigid ones. Deterministic in its arguments.
+    """
+    import zlib
+
+    import pyarrow as pa
+
+    from tapcolumn import protocol
+
+    per_job = config["protocol"]["taps_per_job"]
+    full = _schedule(
+        kind,
+        tuple(sorted(config["protocol"].items())),
+        tuple(sorted((k, v) for k, v in config["steady"].items() if not isinstance(v, list))),
+    )
+    sched = full.iloc[segment * per_job : (segment + 1) * per_job]
+    n, H, N = len(sched), float(scene["H"]), int(scene["N"])
+    name = scene["name"]
+    rng = np.random.default_rng(zlib.crc32(f"{name}/{kind}/{instance}/{segment}".encode()))
+    gamma_nominal = sched["gamma_nominal"].to_numpy(float)
+    p_stacked = 0.15 + 0.3 * np.exp(-(np.log(gamma_nominal / 5.0) ** 2) / 0.6)
+    stacked = rng.random((n, N - 1)) < p_stacked[:, None]
+    z = ba.zigzag_gap(H)
+    gaps = np.where(stacked, 1.0, z)
+    heights = 0.5 + np.concatenate([np.zeros((n, 1)), np.cumsum(gaps, axis=1)], axis=1)
+    side = np.concatenate([np.zeros((n, 1), int), np.cumsum(~stacked, axis=1)], axis=1) % 2
+    xs = np.where(side == 0, 0.5, H - 0.5)
+    V_rigid = H * (1.0 + gaps.sum(axis=1))
+    V = V_rigid - 1e-3 * N
+    code = np.where(stacked, ord("s"), ord("z")).astype(np.uint8)
+    codes = pa.array(code.reshape(-1).view(f"S{N - 1}"), pa.binary()).cast(pa.large_string())
+    offsets = pa.array(np.arange(n + 1, dtype=np.int32) * N)
+
+    def lists(values: np.ndarray) -> pa.Array:
+        return pa.ListArray.from_arrays(offsets, pa.array(values.reshape(-1)))
+
+    frictional = bool(scene["frictional"])
+    const = {
+        "scene": name,
+        "H": H,
+        "N": N,
+        "mu": float(scene["mu"]),
+        "preset": config["preset"],
+        "run": config["run"],
+        "protocol": "ramp" if kind == protocol.RAMP else "steady",
+        "kind": kind,
+        "frictional": frictional,
+        "instance": instance,
+        "segment": segment,
+    }
+    cols = {
+        "tap": sched["tap"].to_numpy(np.int64),
+        "gamma": gamma_nominal,
+        "phi": N * math.pi / 4.0 / V,
+        "V": V,
+        "phi_rigid": N * math.pi / 4.0 / V_rigid,
+        "V_rigid": V_rigid,
+        "n_stacked": stacked.sum(axis=1).astype(np.int64),
+        "max_gap": gaps.max(axis=1),
+        "gap_code": codes,
+        "on_model": np.ones(n, bool),
+        "settle_time": rng.uniform(1.0, 3.0, n),
+        "sleeps": np.zeros(n, np.int64),
+        "steps": rng.integers(20_000, 60_000, n).astype(np.int64),
+        "pair_overlap": np.full(n, 1e-4),
+        "wall_overlap": np.full(n, 1e-4),
+        "max_overlap": np.full(n, np.nan),
+        "ke_max": np.full(n, 1e-9),
+        "cpu_seconds": rng.uniform(1.0, 2.0, n),
+        "order_ok": np.ones(n, bool),
+        "heights": lists(heights),
+        "xs": lists(xs),
+        "cycle": sched["cycle"].to_numpy(np.int64),
+        "step": sched["step"].to_numpy(np.int64),
+        "direction": pa.array(sched["direction"].to_numpy(str), pa.large_string()),
+        "gamma_nominal": gamma_nominal,
+    }
+    arrays = []
+    for col in SEGMENT_COLUMNS:
+        if col in cols:
+            value = cols[col]
+            arrays.append(value if isinstance(value, pa.Array) else pa.array(value))
+        else:
+            value = const[col]
+            kind_of = pa.large_string() if isinstance(value, str) else None
+            arrays.append(pa.array([value] * n, kind_of))
+    return pa.table(dict(zip(SEGMENT_COLUMNS, arrays, strict=True)))
+
+
+def write_segment_tables(config: dict, results) -> int:
+    """Write every segment table of a validated config under `results`; return the taps."""
+    from pathlib import Path
+
+    import pyarrow.parquet as pq
+
+    from tapcolumn import layout
+
+    scenes = {s["name"]: s for s in config["scenes"]}
+    total = 0
+    for c in layout.chains(config):
+        for s in range(c.n_segments):
+            table = segment_table(config, scenes[c.scene], c.kind, c.instance, s)
+            path = layout.segment_dir(Path(results), c.scene, c.kind, c.instance, s)
+            path.mkdir(parents=True, exist_ok=True)
+            pq.write_table(table, path / layout.SEGMENT_TAPS)
+            total += len(table)
+    return total

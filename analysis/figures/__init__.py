@@ -9,6 +9,13 @@ A figure module ``analysis.figures.<name>`` has
   ``Literal`` of strings, ``tuple[float, ...]``, or any of these ``| None``).
 * ``OUTPUTS``: the suffixes of every file it writes under the stem ``out`` (as
   ``out.with_suffix``), and, if some option names a further file it writes, ``OUTPUT_OPTIONS``.
+* optionally, what it reads of the tables, so a run's taps are never loaded whole
+  (``figure_reads``; tapcolumn.tables.read_taps does the reading): ``READS``, the tables it uses
+  (default both ``("steps", "taps")``); ``TAPS_COLUMNS``, the taps columns it uses (default all);
+  ``TAPS_ROWS``, column == value conditions on the taps rows, or a function of its typed options
+  returning them; ``TAPS_REDUCE``, a function of a taps table keeping the rows it draws that
+  gives the same rows applied per partition and then to their concatenation (Fig. 1's extreme
+  columns: only those taps' list columns are read).
 
 ``draw_figure`` is the one place where options given as text (the command line, the workflow)
 become typed values, and where the files written are checked against the declared ones.
@@ -21,7 +28,8 @@ import inspect
 import math
 import types
 import typing
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -74,23 +82,19 @@ def declared_outputs(
     return paths
 
 
-def draw_figure(
-    name: str,
-    *,
-    steps: pd.DataFrame | None = None,
-    taps: pd.DataFrame | None = None,
-    out: Path,
-    options: Mapping[str, str],
-) -> list[Path]:
-    """Draw figure ``name`` from the tables with options given as text; return the paths written.
+@dataclass(frozen=True)
+class Reads:
+    """What a figure reads of the tables (see the module docstring)."""
 
-    Each option is converted to its parameter's annotated type: "None" (or "none") is None for
-    an optional one, bool is true/false (any case), tuple[float, ...] is comma-separated.  An
-    unknown option, a missing required one or a value of the wrong type is a one-line ValueError
-    naming the figure and the option; a ValueError or KeyError of ``draw`` (bad tables) comes out
-    as a ValueError starting "figure <name>: " too.  A figure that writes other files than it
-    declares (``declared_outputs``) is a RuntimeError: a bug in the figure, not bad input.
-    """
+    tables: tuple[str, ...] = ("steps", "taps")
+    columns: tuple[str, ...] | None = None
+    rows: Mapping[str, object] = field(default_factory=dict)
+    reduce: Callable[[pd.DataFrame], pd.DataFrame] | None = None
+
+
+def typed_options(name: str, options: Mapping[str, str]) -> dict[str, Any]:
+    """Options given as text converted to the annotated types of figure ``name``'s ``draw``
+    (see ``draw_figure`` for the rules and its one-line ValueErrors)."""
     module = figure_module(name)
     kinds = option_types(name)
     unknown = sorted(set(options) - set(kinds))
@@ -109,6 +113,43 @@ def draw_figure(
             raise ValueError(
                 f"figure {name}: option {key}={text!r}: expected {_describe(kinds[key])}"
             ) from None
+    return typed
+
+
+def figure_reads(name: str, options: Mapping[str, str]) -> Reads:
+    """The tables, taps columns and taps rows figure ``name`` reads with these options."""
+    module = figure_module(name)
+    rows = getattr(module, "TAPS_ROWS", {})
+    if callable(rows):
+        rows = rows(**typed_options(name, options))
+    columns = getattr(module, "TAPS_COLUMNS", None)
+    return Reads(
+        tables=tuple(getattr(module, "READS", ("steps", "taps"))),
+        columns=None if columns is None else tuple(columns),
+        rows=dict(rows),
+        reduce=getattr(module, "TAPS_REDUCE", None),
+    )
+
+
+def draw_figure(
+    name: str,
+    *,
+    steps: pd.DataFrame | None = None,
+    taps: pd.DataFrame | None = None,
+    out: Path,
+    options: Mapping[str, str],
+) -> list[Path]:
+    """Draw figure ``name`` from the tables with options given as text; return the paths written.
+
+    Each option is converted to its parameter's annotated type: "None" (or "none") is None for
+    an optional one, bool is true/false (any case), tuple[float, ...] is comma-separated.  An
+    unknown option, a missing required one or a value of the wrong type is a one-line ValueError
+    naming the figure and the option; a ValueError or KeyError of ``draw`` (bad tables) comes out
+    as a ValueError starting "figure <name>: " too.  A figure that writes other files than it
+    declares (``declared_outputs``) is a RuntimeError: a bug in the figure, not bad input.
+    """
+    module = figure_module(name)
+    typed = typed_options(name, options)
     try:
         written = list(module.draw(steps=steps, taps=taps, out=Path(out), **typed))
     except ValueError as exc:  # bad tables: the figure's own one-line message, named

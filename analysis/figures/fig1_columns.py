@@ -56,6 +56,11 @@ INCH_PER_SIGMA = 0.26
 WHICH_LABEL = {"low": "low $\\phi$", "high": "high $\\phi$"}
 OUTPUTS: tuple[str, ...] = (".png", ".pdf")
 """Every file ``draw`` writes: the stem ``out`` with these suffixes."""
+READS = ("taps",)
+TAPS_COLUMNS = ("scene", "H", "mu", "gamma", "phi", "n_stacked", "gap_code", "tap", "heights", "xs")
+"""The taps columns ``draw`` uses; the list columns are read for the chosen taps only."""
+TAPS_REDUCE = extreme_columns
+"""Per partition, then over all: the chosen taps are the extremes of the partitions' extremes."""
 
 
 def _fmt_mu(mu: float) -> str:

@@ -26,6 +26,8 @@ CHI_LIMIT = 1.0  # |lambda chi| (sigma^2) shown: chi diverges at phi_Smax, the r
 WIDTHS = (1.28, 1.48, 1.78, 1.846)
 OUTPUTS: tuple[str, ...] = (".png", ".pdf")
 """Every file ``draw`` writes: the stem ``out`` with these suffixes."""
+READS: tuple[str, ...] = ()
+"""No table: the figure is the exact model's."""
 
 
 def _arrow(ax: Axes, x: float, y: float, colour: str) -> None:

@@ -30,6 +30,8 @@ LIMIT_LINES = (
 GAMMA_LABEL = r"$\Gamma$ ($\sqrt{\sigma g}$)"
 OUTPUTS: tuple[str, ...] = (".png", ".pdf")
 """Every file ``draw`` writes: the stem ``out`` with these suffixes."""
+READS = ("steps",)
+"""The tables ``draw`` reads: the steps table only (tapcolumn figure never loads the taps)."""
 
 
 def _legend_rank(label: str) -> tuple[int, str]:

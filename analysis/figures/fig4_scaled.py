@@ -30,6 +30,8 @@ COLOURS = ("black", "red", "blue", "green")  # the paper's order of widths
 MARKERS = ("o", "s", "^", "D")
 OUTPUTS: tuple[str, ...] = (".png", ".pdf")
 """Every file ``draw`` writes: the stem ``out`` with these suffixes."""
+READS = ("steps",)
+"""The tables ``draw`` reads: the steps table only (tapcolumn figure never loads the taps)."""
 
 
 def draw(

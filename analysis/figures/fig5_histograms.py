@@ -35,6 +35,13 @@ from analysis.steps import steady_taps  # noqa: E402
 DEFAULT_H = 1.846
 OUTPUTS: tuple[str, ...] = (".png", ".pdf", ".csv")
 """Every file ``draw`` writes: the stem ``out`` with these suffixes."""
+READS = ("taps",)
+TAPS_ROWS = {"protocol": "steady"}
+TAPS_COLUMNS = (
+    *("protocol", "run", "scene", "H", "N", "mu", "frictional"),
+    *("gamma_nominal", "instance", "tap", "V"),
+)
+"""The taps ``draw`` uses: the steady chains' rows, these columns."""
 
 
 def _fmt_lam(lam: float, err: float) -> str:

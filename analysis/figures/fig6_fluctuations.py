@@ -33,6 +33,8 @@ FRICTION_COLOURS = {True: "red", False: "blue"}
 EXACT_LABEL = "model, exact finite $N$"
 OUTPUTS: tuple[str, ...] = (".png", ".pdf")
 """Every file ``draw`` writes: the stem ``out`` with these suffixes."""
+READS = ("steps",)
+"""The tables ``draw`` reads: the steps table only (tapcolumn figure never loads the taps)."""
 
 
 def draw(

@@ -45,6 +45,17 @@ TESTS = (
 )
 OUTPUTS: tuple[str, ...] = (".png", ".pdf", ".csv")
 """Every file ``draw`` writes: the stem ``out`` with these suffixes."""
+READS = ("taps",)
+TAPS_COLUMNS = (
+    *("protocol", "run", "scene", "H", "N", "mu", "frictional", "instance", "tap"),
+    *("cycle", "step", "direction", "gamma_nominal", "V", "gap_code", "on_model", "n_stacked"),
+)
+"""The taps columns ``draw`` uses."""
+
+
+def TAPS_ROWS(protocol: selection.Protocol = "steady", **_: object) -> dict[str, object]:  # noqa: N802
+    """The taps ``draw`` uses with these options: the frictionless ones of one protocol."""
+    return {"protocol": protocol, "frictional": False}
 
 
 def draw(
