@@ -17,6 +17,7 @@ from synthetic import synthetic_taps
 
 from analysis import steps as step_stats
 from tapcolumn import cli, columns, schema_doc
+from tapcolumn import tables as tc_tables
 
 REPO = Path(__file__).resolve().parent.parent
 SCENE = "H1.846_N24_mu0.5"
@@ -41,7 +42,8 @@ CONFIG = {
 
 @pytest.fixture(scope="module")
 def tables(tmp_path_factory) -> dict[str, Path]:
-    """taps/steps/timings.parquet of a real one-chain study, through the workflow's commands."""
+    """taps(_lists)/steps/timings.parquet of a real one-chain study, through the workflow's
+    commands (the taps two datasets: scalar and list columns)."""
     work = tmp_path_factory.mktemp("columns")
     config = work / "config.yaml"
     config.write_text(yaml.safe_dump(CONFIG))
@@ -50,17 +52,22 @@ def tables(tmp_path_factory) -> dict[str, Path]:
     chain = ["--config", str(config), "--scene", SCENE, "--kind", "ramp"]
     chain += ["--instance", "0", "--segment", "0"]
     assert cli.main(["segment", *chain, "--out", str(seg)]) == 0
-    out = {name: results / f"{name}.parquet" for name in ("taps", "steps", "timings")}
+    out = {name: results / f"{name}.parquet" for name in ("taps", "taps_lists", "steps", "timings")}
     args = ["tables", "--config", str(config), "--results", str(results)]
-    args += [x for name, path in out.items() for x in (f"--{name}", str(path))]
+    flags = {"taps_lists": "--lists"}
+    args += [x for name, path in out.items() for x in (flags.get(name, f"--{name}"), str(path))]
     assert cli.main(args) == 0
     return out
 
 
 @pytest.mark.engine
 def test_every_column_of_the_workflow_tables_is_documented(tables):
-    for name, path in tables.items():
-        written = pq.read_schema(path).names
+    for name in ("taps", "steps", "timings"):
+        written = tc_tables.table_schema(tables[name]).names
+        if name == "taps":  # the list columns live in their own dataset
+            written += [
+                c for c in tc_tables.table_schema(tables["taps_lists"]).names if c not in written
+            ]
         documented = list(columns.table_columns(name))
         assert columns.undocumented(written, name) == [], f"{name}: document them"
         assert sorted(documented) == sorted(written), f"{name}: dictionary lists absent columns"
@@ -78,7 +85,7 @@ def test_every_column_of_tapcolumn_tap_is_documented(tmp_path):
 
 @pytest.mark.engine
 def test_the_descriptions_hold_on_engine_output(tables):
-    taps = pd.read_parquet(tables["taps"])
+    taps = tc_tables.read_taps(tables["taps"], lists=tables["taps_lists"])
     assert len(taps) == 4  # Gamma = 5 down and up, two taps each
     # phi = N (pi/4) / V, rigid by default, for both volumes
     for suffix in ("", "_measured", "_rigid"):
@@ -110,7 +117,8 @@ def test_the_descriptions_hold_on_engine_output(tables):
 
 @pytest.mark.engine
 def test_field_metadata_of_real_tables_round_trips_through_parquet(tables, tmp_path):
-    for name, path in tables.items():
+    for key, path in tables.items():
+        name = "taps" if key == "taps_lists" else key
         table = columns.with_field_metadata(pq.read_table(path), name)
         pq.write_table(table, tmp_path / f"{name}.parquet")
         back = pq.read_table(tmp_path / f"{name}.parquet")

@@ -218,3 +218,17 @@ def test_fig1_reads_the_lists_of_its_chosen_taps_only(study, monkeypatch):
     whole = fig1_columns.extreme_columns(study["memory"]["taps"])
     assert chosen["tap"].tolist() == whole["tap"].tolist()
     assert all((a == b).all() for a, b in zip(chosen["heights"], whole["heights"], strict=True))
+
+
+def test_the_workflow_gives_each_figure_the_tables_it_reads():
+    import ast
+    import re
+
+    text = (REPO / "workflow" / "rules" / "common.smk").read_text()
+    block = re.search(r"^FIGURE_READS = (\{.*?^\})", text, re.S | re.M).group(1)
+    inputs = ast.literal_eval(block)
+    for name, given in inputs.items():
+        reads = figure_reads(name, {})
+        lists = reads.columns is not None and {"heights", "xs"} & set(reads.columns)
+        want = [*reads.tables, *(["taps_lists"] if lists else [])]
+        assert sorted(given) == sorted(want), name

@@ -15,12 +15,14 @@ import pandas as pd
 import pytest
 
 from tapcolumn import config as cfg
-from tapcolumn import layout
+from tapcolumn import layout, tables
 
 REPO = Path(__file__).resolve().parent.parent
 BIN = Path(sys.executable).parent
 SMOKE = REPO / "config" / "smoke.yaml"
 RESULTS = "results/smoke"
+LISTS = f"{RESULTS}/taps_lists.parquet"
+LIST_COLUMNS = ["heights", "xs"]
 pytestmark = pytest.mark.workflow
 
 
@@ -75,7 +77,7 @@ def test_dry_run_resolves_the_dag(tmp_path, config):
 
 
 def test_smoke_tables_have_the_protocol(smoke_run):
-    taps = pd.read_parquet(smoke_run / RESULTS / "taps.parquet")
+    taps = tables.read_taps(smoke_run / RESULTS / "taps.parquet")
     steps = pd.read_parquet(smoke_run / RESULTS / "steps.parquet")
     ramp = taps[taps.protocol == "ramp"]
     # 10 -> 6 -> 2 and back: 6 steps x 3 taps, for each of the 2 scenes
@@ -115,15 +117,26 @@ def test_kill_and_resume_gives_the_uninterrupted_tables(smoke_run, tmp_path):
     # a SIGKILLed Snakemake leaves its lock behind; the user's one extra step is --unlock
     snakemake(tmp_path, "--unlock", target)
     snakemake(tmp_path, target)
-    resumed = pd.read_parquet(tmp_path / target)
-    reference = pd.read_parquet(smoke_run / target)
-    pd.testing.assert_frame_equal(resumed, reference)
+    resumed = tables.read_taps(tmp_path / target, lists=tmp_path / LISTS)
+    reference = tables.read_taps(smoke_run / target, lists=smoke_run / LISTS)
+    pd.testing.assert_frame_equal(
+        resumed.drop(columns=LIST_COLUMNS), reference.drop(columns=LIST_COLUMNS)
+    )
+    for col in LIST_COLUMNS:
+        assert all((a == b).all() for a, b in zip(resumed[col], reference[col], strict=True))
+
+
+def dataset_bytes(path: Path) -> dict[str, bytes]:
+    """Every file of a table dataset by its path in it: equal dicts, byte-identical datasets."""
+    return {str(f.relative_to(path)): f.read_bytes() for f in tables.table_files(path)}
 
 
 def test_same_config_and_seed_give_byte_identical_taps(smoke_run, tmp_path):
     snakemake(tmp_path, f"{RESULTS}/taps.parquet")
-    first = (smoke_run / RESULTS / "taps.parquet").read_bytes()
-    assert (tmp_path / RESULTS / "taps.parquet").read_bytes() == first
+    for name in ("taps.parquet", "taps_lists.parquet"):
+        first = dataset_bytes(smoke_run / RESULTS / name)
+        assert len(first) == 4  # 2 scenes x (ramp, steady-G5): one file per partition
+        assert dataset_bytes(tmp_path / RESULTS / name) == first
 
 
 def test_damaged_segment_table_fails_the_tables_rule_and_loses_no_segment(smoke_run, tmp_path):
@@ -132,7 +145,7 @@ def test_damaged_segment_table_fails_the_tables_rule_and_loses_no_segment(smoke_
     and re-running only the damaged segment gives the original tables back, byte for byte."""
     work = tmp_path / "w"
     shutil.copytree(smoke_run, work, symlinks=True)
-    taps_before = (work / RESULTS / "taps.parquet").read_bytes()
+    taps_before = dataset_bytes(work / RESULTS / "taps.parquet")
     chains = work / RESULTS / "chains"
     others = {p: p.read_bytes() for p in chains.rglob("*") if p.is_file() and "seg1" not in str(p)}
     seg = chains / "H1.846_N24_mu1e-05/ramp/i0/seg1/taps.parquet"
@@ -149,7 +162,7 @@ def test_damaged_segment_table_fails_the_tables_rule_and_loses_no_segment(smoke_
         "scene=H1.846_N24_mu1e-05, kind=ramp, instance=0, segment=1"
     ]
     snakemake(work, f"{RESULTS}/taps.parquet")
-    assert (work / RESULTS / "taps.parquet").read_bytes() == taps_before
+    assert dataset_bytes(work / RESULTS / "taps.parquet") == taps_before
 
 
 def planned_segments(workdir: Path, config: Path) -> list[str]:
@@ -203,11 +216,19 @@ def test_editing_a_scene_reruns_only_that_scenes_segments(smoke_run, tmp_path):
     assert len(jobs) == 3, jobs
 
 
-def test_figures_from_stored_tables_start_no_engine(smoke_run, tmp_path):
+@pytest.mark.parametrize("layout_of", ["datasets", "one file"])
+def test_figures_from_stored_tables_start_no_engine(smoke_run, tmp_path, layout_of):
+    """Stored tables as the tables rule writes them, or as one taps file with its list columns
+    inside (the format before the datasets): every figure again, the same bytes, no engine."""
     stored = tmp_path / "stored"
     (stored / RESULTS).mkdir(parents=True)
-    for name in ("taps.parquet", "steps.parquet"):
-        shutil.copy2(smoke_run / RESULTS / name, stored / RESULTS / name)
+    shutil.copy2(smoke_run / RESULTS / "steps.parquet", stored / RESULTS / "steps.parquet")
+    if layout_of == "datasets":
+        for name in ("taps.parquet", "taps_lists.parquet"):
+            shutil.copytree(smoke_run / RESULTS / name, stored / RESULTS / name)
+    else:
+        whole = tables.read_taps(smoke_run / RESULTS / "taps.parquet", lists=smoke_run / LISTS)
+        whole.to_parquet(stored / RESULTS / "taps.parquet")
     trap = tmp_path / "trap"
     trap.mkdir()
     marker = tmp_path / "engine-started"
@@ -225,21 +246,26 @@ def test_figures_from_stored_tables_start_no_engine(smoke_run, tmp_path):
 def test_tables_carry_the_data_dictionary(smoke_run):
     """Every column of the three tables has its unit and description as parquet field
     metadata, and compare-tables sees the same data once that metadata is set aside."""
+    import pyarrow as pa
     import pyarrow.parquet as pq
 
-    from tapcolumn import columns, tables
+    from tapcolumn import columns
 
-    for name in ("taps", "steps", "timings"):
+    for name in ("taps", "taps_lists", "steps", "timings"):
         path = smoke_run / RESULTS / f"{name}.parquet"
-        schema = pq.read_schema(path)
-        known = columns.table_columns(name)
-        for field in schema:
-            assert field.metadata[b"unit"].decode() == known[field.name].unit, field.name
-            assert field.metadata[b"description"].decode() == known[field.name].description
+        known = columns.table_columns("taps" if name == "taps_lists" else name)
+        for f in tables.table_files(path):
+            for field in pq.read_schema(f):
+                assert field.metadata[b"unit"].decode() == known[field.name].unit, field.name
+                assert field.metadata[b"description"].decode() == known[field.name].description
         bare = tables.data_bytes(path)
-        assert bare != path.read_bytes()  # the metadata is in the file
-        frame = pd.read_parquet(path)
-        assert pq.read_table(__import__("io").BytesIO(bare)).to_pandas().equals(frame)
+        if path.is_file():
+            assert bare != path.read_bytes()  # the metadata is in the file
+        frame = tables.read_table(path)
+        back = pq.read_table(__import__("io").BytesIO(bare))
+        assert all(f.metadata is None for f in back.schema)
+        assert back.equals(pa.Table.from_pandas(frame, preserve_index=False))
+        assert tables.data_digest(path) == tables.data_digest(path)
 
 
 def test_rules_run_without_the_venv_on_path(tmp_path):

@@ -65,8 +65,9 @@ def total_taps() -> int:
     return sum(len(tc_protocol.schedule(c.kind, STUDY)) for c in CHAINS)
 
 
-# the assembled tables hold every tap (list columns included): ~2.3 GB per million taps measured
-TABLE_MEM_MB = 1000 + 3 * total_taps() // 1000
+# tables and figures read one chain (or partition) at a time: bounded at any scale
+# (benchmarks/scale.py measured the peak; benchmarks/results/scale.md)
+TABLE_MEM_MB = 2000
 
 
 def previous_restart(wildcards):
@@ -114,6 +115,32 @@ MOVIE = [f"{RESULTS}/figures/tap_movie.gif", f"{MOVIE_DIR}/tap_movie_frames.png"
 # the config and the steps table as report entries
 REPORT_TABLES = [f"{RESULTS}/report/config.yaml", f"{RESULTS}/report/steps.csv"]
 TABLES = {name: str(tc_layout.table(ROOT, name)) for name in tc_layout.TABLES}
+
+# the tables each figure reads (its module's READS; tests/test_tables.py keeps them equal): Figs.
+# 3, 4, 6 the steps only; Fig. 1 also the list columns, of its chosen taps only
+FIGURE_READS = {
+    "fig1_columns": ["taps", "taps_lists"],
+    "fig3_phi_gamma": ["steps"],
+    "fig4_scaled": ["steps"],
+    "fig5_histograms": ["taps"],
+    "fig6_fluctuations": ["steps"],
+    "flat_measure": ["taps"],
+}
+FIGURE_FLAGS = {"taps": "--taps", "taps_lists": "--lists", "steps": "--steps"}
+# stored tables of the one-file format (taps.parquet a file, list columns inside): no lists input
+ONE_FILE_TAPS = FROM_TABLES and Path(TABLES["taps"]).is_file()
+
+
+def figure_inputs(figure: str) -> dict[str, str]:
+    names = FIGURE_READS.get(figure, ["taps", "steps"])
+    return {n: TABLES[n] for n in names if not (n == "taps_lists" and ONE_FILE_TAPS)}
+
+
+def figure_table_flags(wildcards, input) -> str:
+    return " ".join(
+        f"{FIGURE_FLAGS[k]} {shlex.quote(str(v))}" for k, v in input.items()
+    )
+
 
 ALL_TARGETS = (
     [TABLES["taps"], TABLES["steps"]]

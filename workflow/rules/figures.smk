@@ -35,8 +35,7 @@ for _figure in [f for f in TABLE_FIGURES if f in FIGURES]:
         name:
             f"table_figure_{_figure}"
         input:
-            taps=TABLES["taps"],
-            steps=TABLES["steps"],
+            **figure_inputs(_figure),
         output:
             png=report(
                 f"{RESULTS}/figures/{_figure}.png",
@@ -56,10 +55,11 @@ for _figure in [f for f in TABLE_FIGURES if f in FIGURES]:
         params:
             tapcolumn=TAPCOLUMN,
             figure=_figure,
+            tables=figure_table_flags,
             options=figure_options(_figure),
             stem=lambda wc, output: output.png.removesuffix(".png"),
         shell:
-            "{params.tapcolumn} figure {params.figure} --taps {input.taps} --steps {input.steps}"
+            "{params.tapcolumn} figure {params.figure} {params.tables}"
             " --out {params.stem} {params.options} 2> {log}"
 
 

@@ -1,4 +1,5 @@
-# Tidy tables every figure reads: all taps of all chains, and the per-Gamma-step averages.
+# Tidy tables every figure reads: all taps of all chains (two parquet datasets, scalar and list
+# columns apart), and the per-Gamma-step averages; built one chain at a time (tapcolumn.tables).
 
 
 if not FROM_TABLES:
@@ -8,7 +9,8 @@ if not FROM_TABLES:
             config=SNAPSHOT,
             segments=[str(p) for p in tc_layout.segment_tables(STUDY, ROOT)],
         output:
-            taps=TABLES["taps"],
+            taps=directory(TABLES["taps"]),
+            lists=directory(TABLES["taps_lists"]),
             steps=TABLES["steps"],
             timings=TABLES["timings"],
         log:
@@ -22,4 +24,5 @@ if not FROM_TABLES:
             results=lambda wc, output: Path(output.taps).parent,
         shell:
             "{params.tapcolumn} tables --config {input.config} --results {params.results}"
-            " --taps {output.taps} --steps {output.steps} --timings {output.timings} 2> {log}"
+            " --taps {output.taps} --lists {output.lists} --steps {output.steps}"
+            " --timings {output.timings} 2> {log}"
