@@ -133,11 +133,14 @@ TAPS: dict[str, Column] = {
         "", "The disks kept their bottom-to-top order (for H < 2 a swap is tunnelling)."
     ),
     "heights": Column(
-        SIGMA, "Settled disk centre heights above the base, bottom to top (a list of N)."
+        SIGMA,
+        "Settled disk centre heights above the base, bottom to top (a list of N; in "
+        "taps_lists.parquet).",
     ),
     "xs": Column(
         SIGMA,
-        "Settled horizontal disk centre positions from the left wall, in the order of `heights`.",
+        "Settled horizontal disk centre positions from the left wall, in the order of `heights` "
+        "(in taps_lists.parquet).",
     ),
     "run": _RUN,
     "protocol": Column("", "`ramp` or `steady` (the chain's protocol)."),
@@ -211,7 +214,16 @@ TABLES: dict[str, dict[str, Column]] = {
 
 _ABOUT = {
     "taps.parquet": "One row per tap of every chain, sorted by protocol, scene, kind, instance "
-    "and tap; byte-identical when the same config and seed run again.",
+    "and tap; byte-identical when the same config and seed run again. A parquet dataset: the "
+    "directory `taps.parquet/` holds one file per partition, "
+    "`<protocol>/<scene>/<kind>/part-0.parquet`, with one row group per chain (instance), in "
+    "that order; the list columns `heights` and `xs` live in a second dataset of the same "
+    "layout, `taps_lists.parquet/`, beside the keys protocol, scene, kind, instance and tap, so "
+    "a reader of the scalar columns never decodes them. Read them with "
+    "`tapcolumn.tables.read_taps(path, columns, rows, lists=...)` (only the partitions that "
+    "can match `rows` are opened, and list columns only for the rows read) or any parquet "
+    "reader (`pandas.read_parquet('taps.parquet')` gives every scalar column, its rows in the "
+    "reader's file order).",
     "steps.parquet": "One row per ramp Gamma step of every chain: statistics of the step's last "
     "`protocol.taps_averaged` taps (`analysis.steps.aggregate_steps`); steady-state chains "
     "have no rows here.",
@@ -288,7 +300,9 @@ dimensionless: a take-off velocity in sqrt(sigma g) for the kick tap, a peak acc
 for the sine tap.
 
 `tapcolumn.columns.with_field_metadata(table, name)` attaches each column's `unit` and
-`description` to a pyarrow table as field metadata, which parquet keeps.
+`description` to a pyarrow table as field metadata, which parquet keeps; every file of the taps
+datasets carries it. `tapcolumn tables` builds them one chain at a time (bounded memory at any
+scale); `tapcolumn compare-tables A B` compares two tables or datasets, metadata aside.
 """
     return "\n".join([intro, *(markdown(name) for name in TABLES)]).rstrip("\n") + "\n"
 
