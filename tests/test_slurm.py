@@ -19,6 +19,7 @@ import yaml
 from slurm_cluster import SlurmCluster, run_snakemake
 
 from tapcolumn import config as cfg
+from tapcolumn import tables
 from tapcolumn.resources import SegmentCosts
 
 REPO = Path(__file__).resolve().parents[1]
@@ -242,7 +243,8 @@ def test_project_workflow_runs_through_slurm(slurm_cluster: SlurmCluster, tmp_pa
     taps = pd.read_parquet(remote / SMOKE_TAPS)
     pd.testing.assert_frame_equal(taps, pd.read_parquet(local / SMOKE_TAPS))
     assert len(taps) == 2 * (6 * 3 + 1 + 6)  # per scene: ramp 6 steps x 3 taps, steady 1 + 6
-    assert (remote / SMOKE_TAPS).read_bytes() == (local / SMOKE_TAPS).read_bytes()
+    for name in (SMOKE_TAPS, SMOKE_TAPS.replace("taps", "taps_lists")):  # the two datasets
+        assert tables.data_digest(remote / name) == tables.data_digest(local / name), name
 
     # (c) an engine failure inside a SLURM job: snakemake exits non-zero naming the rule,
     # SLURM records the job FAILED, and the rule's log ends in the engine's one-line error
