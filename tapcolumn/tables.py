@@ -404,8 +404,13 @@ def read_taps(
     read = list(dict.fromkeys(scalar + (SORT_KEYS if from_lists else [])))
     frames = []
     for f in files:
-        frame = _read_file(f, columns=read, filters=_filters(rows)).to_pandas()
-        frames.append(reduce(frame) if reduce is not None and len(frame) else frame)
+        if reduce is None:
+            frames.append(_read_file(f, columns=read, filters=_filters(rows)).to_pandas())
+            continue
+        # a reducer sees one row group (one chain) at a time: bounded by the largest chain
+        for group in _row_groups(f, read, rows):
+            if len(group):
+                frames.append(reduce(group))
     if not frames:
         empty = _read_file(every[0], columns=read).schema.empty_table().to_pandas()
         frames = [empty]
@@ -415,6 +420,27 @@ def read_taps(
     if from_lists:
         taps = _join_lists(taps, Path(lists), from_lists)
     return taps[[c for c in want if c in taps.columns] + [c for c in taps.columns if c not in want]]
+
+
+def _row_groups(
+    path: Path, columns: list[str], rows: Mapping[str, object]
+) -> Iterator[pd.DataFrame]:
+    import pyarrow.compute as pc
+
+    try:
+        reader = pq.ParquetFile(path)
+        for i in range(reader.num_row_groups):
+            extra = [k for k in rows if k not in columns]
+            table = reader.read_row_group(i, columns=[*columns, *extra])
+            for k, v in rows.items():
+                table = table.filter(pc.field(k) == v)
+            yield table.select(columns).to_pandas()
+    except TapcolumnError:
+        raise
+    except Exception as exc:  # pyarrow raises several types for a damaged file
+        raise TapcolumnError(
+            f"{path}: not a readable parquet table ({type(exc).__name__})"
+        ) from None
 
 
 def _join_lists(taps: pd.DataFrame, lists: Path, names: list[str]) -> pd.DataFrame:

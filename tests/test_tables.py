@@ -232,3 +232,32 @@ def test_the_workflow_gives_each_figure_the_tables_it_reads():
         lists = reads.columns is not None and {"heights", "xs"} & set(reads.columns)
         want = [*reads.tables, *(["taps_lists"] if lists else [])]
         assert sorted(given) == sorted(want), name
+
+
+def test_the_default_runs_segments_give_the_in_memory_tables(tmp_path):
+    """On real engine rows, when this checkout has run the default study (`make run`)."""
+    root = REPO / "results" / "default"
+    if not (root / "config.yaml").is_file():
+        pytest.skip("no results/default in this checkout (make run)")
+    config = cfg.load(root / "config.yaml")
+    segments = layout.segment_tables(config, root)
+    if not all(p.exists() for p in segments):
+        pytest.skip("results/default is not finished")
+    taps, steps, timings = tables.assemble(config, segments)
+    out = {name: tmp_path / f"{name}.parquet" for name in layout.TABLES}
+    tables.write_run_tables(
+        config,
+        tables.chain_tables(config, root),
+        taps=out["taps"],
+        lists=out["taps_lists"],
+        steps=out["steps"],
+        timings=out["timings"],
+    )
+    both = tables.read_taps(out["taps"], lists=out["taps_lists"])[list(taps.columns)]
+    assert pa.Table.from_pandas(both, preserve_index=False).equals(
+        pa.Table.from_pandas(taps, preserve_index=False)
+    )
+    pd.testing.assert_frame_equal(pd.read_parquet(out["steps"]), steps, check_exact=True)
+    pd.testing.assert_frame_equal(
+        pd.read_parquet(out["timings"]), timings.reset_index(drop=True), check_exact=True
+    )
