@@ -65,8 +65,9 @@ def total_taps() -> int:
     return sum(len(tc_protocol.schedule(c.kind, STUDY)) for c in CHAINS)
 
 
-# tables and figures read one chain (or partition) at a time: bounded at any scale
-# (benchmarks/scale.py measured the peak; benchmarks/results/scale.md)
+# tables and figures read one chain (or partition) at a time: bounded at any scale. Measured
+# (benchmarks/scale.py, synthetic rows): tables 516 MB peak at paper.yaml's 7.6 M taps and 514 MB
+# at twice its instances; each figure at most 411 MB
 TABLE_MEM_MB = 2000
 
 
