@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import shlex
 import subprocess
 import sys
@@ -120,6 +121,8 @@ def run_scale(scale: int, work: Path) -> list[dict]:
 
     def stage(name: str, argv: list[str], cwd: Path = REPO) -> None:
         m = measure(argv, cwd, logs / f"{name}.log")
+        jobs = re.search(r"^total\s+(\d+)", (logs / f"{name}.log").read_text(), re.M)
+        m["dag_jobs"] = int(jobs.group(1)) if jobs and name == "dry-run DAG" else None
         rows.append({**base, "stage": name, **m})
         print(f"x{scale} {name}: {m}", flush=True)
 
@@ -155,6 +158,11 @@ def run_scale(scale: int, work: Path) -> list[dict]:
 
 
 def markdown(table: pd.DataFrame) -> str:
+    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    note = (
+        f"Measured on {os.cpu_count()} cores shared with other work (load average {load} when "
+        "written): CPU time and peak RSS are the primary numbers, wall times are inflated.\n\n"
+    )
     head = "| scale | taps | chains | stage | peak RSS (MB) | CPU (s) | wall (s) |"
     lines = [head, "| --- | --- | --- | --- | --- | --- | --- |"]
     for r in table.itertuples():
@@ -162,7 +170,11 @@ def markdown(table: pd.DataFrame) -> str:
             f"| {r.scale}x | {r.taps:,} | {r.chains} | {r.stage} | {r.peak_rss_mb:.0f} "
             f"| {r.cpu_s:.1f} | {r.wall_s:.1f} |"
         )
-    return "\n".join(lines) + "\n"
+    jobs = table.dropna(subset=["dag_jobs"]) if "dag_jobs" in table else table.iloc[:0]
+    dag = "".join(
+        f"\nDry-run DAG of {r.scale}x: {int(r.dag_jobs):,} jobs." for r in jobs.itertuples()
+    )
+    return note + "\n".join(lines) + "\n" + dag + "\n"
 
 
 def main() -> int:
