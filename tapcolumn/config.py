@@ -279,7 +279,17 @@ def scene_share(filled: dict[str, Any], name: str) -> dict[str, Any]:
     preset = filled["preset"]
     share = {
         key: copy.deepcopy(filled[key])
-        for key in ("run", "engine", "preset", "material", "protocol", "steady", "outputs")
+        for key in (
+            "run",
+            "engine",
+            "engine_driver",
+            "driver_levers",
+            "preset",
+            "material",
+            "protocol",
+            "steady",
+            "outputs",
+        )
         if key in filled
     }
     share["scenes"] = [copy.deepcopy(scene)]

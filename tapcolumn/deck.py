@@ -54,6 +54,10 @@ class DeckPhysics:
     box_xhi: float = 0.0
     box_yhi: float = 0.0
     pour_positions: tuple[tuple[float, float], ...] = ()
+    # how the engine runs the deck (config engine_driver, driver_levers; tapcolumn.engines): not
+    # in any deck's text, and with no lever not in any result either
+    engine_driver: str = "process"
+    driver_levers: tuple[str, ...] = ()
 
     @property
     def wall_friction_differs(self) -> bool:

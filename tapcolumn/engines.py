@@ -8,7 +8,12 @@ studies) starts an engine through `command`, so none builds its own command line
 the decks print are the same for every engine, so tapcolumn.engine_log parses them without
 knowing which engine ran.
 
-* liggghts: LIGGGHTS 3.8.0, Debian package `liggghts` (`make engine`).
+* liggghts: LIGGGHTS 3.8.0, Debian package `liggghts` (`make engine`). Two ways to run a deck
+  (config `engine_driver`): `process`, the executable `liggghts -in`, or `library`, the same deck
+  run by tapcolumn.liggghts_driver in a child Python process through Debian's libliggghts.so.3
+  (package `libliggghts3`, a dependency of `liggghts`), started and supervised like the
+  executable, writing the same files; with no `driver_levers` it gives the same per-tap table to
+  the byte, and each lever (e.g. `skip_free_flight`) replaces one phase of the tap cycle.
 * lammps: LAMMPS from the PyPI wheel `lammps[mpi]` pinned in requirements.txt (`make venv`).
   Debian's `lammps` (2021) lacks `damping coeff_restitution` and cannot run the decks. The
   wheel's `lmp` in the venv's bin/ is a Python launcher that puts the `mpich` wheel's libmpi on
@@ -25,6 +30,7 @@ from __future__ import annotations
 import importlib.util
 import os
 import shutil
+import sys
 import sysconfig
 from dataclasses import dataclass
 from importlib import metadata
@@ -49,6 +55,10 @@ class Engine:
     # the module of tapcolumn whose run_chain runs it in this process ("" : an executable)
     module: str = ""
     python_package: str = ""  # the package that module needs, for find()
+    # engine_driver: library - the engine's C library and the module that runs a deck through it
+    library: str = ""
+    library_package: str = ""  # the package that ships it, for the error message
+    driver: str = ""
 
 
 ENGINES = {
@@ -62,6 +72,9 @@ ENGINES = {
         log_name="log.liggghts",
         restart_signature=b"Version LIGGGHTS",
         min_restitution=0.05,
+        library="/usr/lib/x86_64-linux-gnu/libliggghts.so.3",
+        library_package="libliggghts3",
+        driver="tapcolumn.liggghts_driver",
     ),
     "lammps": Engine(
         "lammps",
@@ -119,6 +132,28 @@ def find(engine: str = "liggghts") -> str:
     return binary
 
 
+DRIVERS = ("process", "library")  # config engine_driver
+
+
+def check_driver(engine: str, driver: str, levers: tuple[str, ...] = ()) -> None:
+    """Refuse an engine_driver the engine has not, or levers without the library driver."""
+    if driver not in DRIVERS:
+        raise EngineError(f"engine_driver = {driver!r} is not one of {', '.join(DRIVERS)}")
+    e = spec(engine)
+    if driver == "library":
+        if not e.driver:
+            raise EngineError(f"engine_driver = library: {engine} has no library driver (liggghts)")
+        if not Path(e.library).is_file():
+            raise EngineError(
+                f"{e.library}: LIGGGHTS library not found (install the Debian package "
+                f"{e.library_package})"
+            )
+    elif levers:
+        raise EngineError(
+            f"driver_levers = {list(levers)} need engine_driver: library (now {driver})"
+        )
+
+
 def _wheel_file(dist: str, suffix: str) -> Path | None:
     """A file of an installed distribution whose path ends with `suffix`, if there is one."""
     try:
@@ -146,14 +181,39 @@ def _lammps_wheel_binary(launcher: str) -> tuple[str, dict[str, str]] | None:
     return str(real), {"LD_LIBRARY_PATH": path}
 
 
-def command(engine: str, deck: str, log: str) -> list[str]:
+def command(
+    engine: str,
+    deck: str,
+    log: str,
+    driver: str = "process",
+    levers: tuple[str, ...] = (),
+) -> list[str]:
     """Command line running `deck` with `engine`, writing its log to `log`, screen unbuffered.
 
     Environment variables the engine needs go in front through env(1), so the caller starts the
-    command like any other and a kill reaches the engine process itself.
+    command like any other and a kill reaches the engine process itself. driver = library runs
+    the deck through the engine's C library in a child of this interpreter, importing this copy
+    of tapcolumn (PYTHONPATH), with `levers` switched on.
     """
     if spec(engine).module:
         raise EngineError(f"{engine}: runs in this process (tapcolumn.segment), not as a command")
+    check_driver(engine, driver, levers)
+    if driver == "library":
+        root = str(Path(__file__).resolve().parent.parent)
+        path = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p)
+        flags = [f for lever in levers for f in ("--lever", lever)]
+        return [
+            "env",
+            f"PYTHONPATH={path}",
+            "stdbuf",
+            "-o0",
+            sys.executable,
+            "-m",
+            spec(engine).driver,
+            deck,
+            log,
+            *flags,
+        ]
     binary = find(engine)
     prefix: list[str] = []
     if spec(engine).name == "lammps" and (direct := _lammps_wheel_binary(binary)):

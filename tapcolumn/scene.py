@@ -186,5 +186,7 @@ def deck_physics(
         box_xhi=round(scene["H"] + 0.25, 6),
         box_yhi=round(RADIUS + 0.05 + POUR_SPACING * n + 1.0, 6),
         pour_positions=pour_positions(scene["H"], n, seed),
+        engine_driver=config.get("engine_driver", "process"),
+        driver_levers=tuple(config.get("driver_levers", ())),
     )
     return replace(params, restitution_input=engine_restitution(params))

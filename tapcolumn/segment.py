@@ -91,6 +91,8 @@ def run_segment(
         check_segment_time_step(params, gammas)  # jittered taps may be harder than the deck's dt
     kept_log(engine, engine_log)  # a bad setting fails before the engine runs
     engines.find(engine)  # a missing engine fails here, before any scratch directory
+    if not record.module:
+        engines.check_driver(engine, params.engine_driver, params.driver_levers)
     if params.restitution_input <= record.min_restitution:
         raise EngineError(
             f"scene {params.name}: restitution = {params.restitution} needs engine input "
@@ -122,7 +124,9 @@ def run_segment(
             screen = scratch / "screen.txt"
             cpu_before = children_cpu()
             returncode = run_with_progress(
-                engines.command(engine, DECK_FILE, record.log_name),
+                engines.command(
+                    engine, DECK_FILE, record.log_name, params.engine_driver, params.driver_levers
+                ),
                 scratch,
                 screen,
                 len(gammas),

@@ -17,6 +17,30 @@ properties:
     type: string
     enum: [liggghts, lammps, box2d]
     default: liggghts
+  engine_driver:
+    description: >
+      How the liggghts engine runs a segment's deck (box2d, run in-process, ignores it): `process`, the `liggghts -in` executable, or
+      `library`, the same deck run command by command through Debian's libliggghts.so.3 (package
+      libliggghts3) in a child Python process (tapcolumn/liggghts_driver.py), supervised like the
+      executable and writing the same files. With no driver_levers both give the same per-tap
+      table to the byte.
+    type: string
+    enum: [process, library]
+    default: process
+  driver_levers:
+    description: >
+      Phases of the tap cycle the library driver (engine_driver library) replaces, each off
+      unless listed. `skip_free_flight`: during a kick tap's flight, whenever no disk touches
+      another disk or a wall, move the disks on their straight lines analytically up to just
+      before the next contact (same physics; positions differ from stepping by rounding only, so
+      the taps are statistically, not bytewise, the same). Runs with a movie or the overlap
+      monitor step every flight.
+    type: array
+    items:
+      type: string
+      enum: [skip_free_flight]
+    uniqueItems: true
+    default: []
   preset:
     description: Name of the accuracy preset (a key of `presets`) used by every scene.
     type: string
