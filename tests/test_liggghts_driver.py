@@ -5,9 +5,15 @@ from __future__ import annotations
 
 import dataclasses
 import io
+import os
+import pickle
 import re
 import shutil
+import signal
 import subprocess
+import sys
+import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -161,3 +167,81 @@ def test_driver_refuses_a_deck_it_cannot_replay(tmp_path, capsys):
     assert re.fullmatch(r"ERROR: \S+:3: label a also on line 1: .*\n", capsys.readouterr().out)
     with pytest.raises(TapcolumnError, match="not one of skip_free_flight"):
         liggghts_driver.Driver(deck, tmp_path / "log", ("skip_settling",))
+
+
+def _driver_process(root: int) -> int | None:
+    """The driver's Python process among the descendants of `root` (env and stdbuf exec)."""
+    todo = [root]
+    while todo:
+        pid = todo.pop()
+        try:
+            if b"tapcolumn.liggghts_driver" in Path(f"/proc/{pid}/cmdline").read_bytes():
+                return pid
+            for task in Path(f"/proc/{pid}/task").glob("*"):
+                todo += [int(c) for c in (task / "children").read_text().split()]
+        except OSError:
+            continue
+    return None
+
+
+def _wait_for(predicate, seconds: float = 120.0):
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        if value := predicate():
+            return value
+        time.sleep(0.02)
+    return None
+
+
+@pytest.mark.engine
+def test_crashed_driver_is_one_line_and_the_driver_dies_with_its_runner(tmp_path):
+    """SIGSEGV in the driver after its first tap: the runner's one-line error names the signal
+    and the log's last lines, as for the executable; a killed runner takes the driver along."""
+    physics = _physics(1, "library")
+    errors: list[BaseException] = []
+
+    def segment() -> None:
+        try:
+            run_segment(physics, GAMMAS, tmp_path / "crash")
+        except BaseException as exc:  # noqa: BLE001 - handed to the test thread
+            errors.append(exc)
+
+    worker = threading.Thread(target=segment)
+    worker.start()
+    logs = lambda: [p for p in (tmp_path / "crash").glob(".segment-*/log.liggghts")]  # noqa: E731
+    tapped = _wait_for(lambda: any("\nTAPCOLUMN_TAP " in p.read_text() for p in logs()))
+    victim = _driver_process(os.getpid())
+    assert tapped and victim, "no driver process mid-segment (segment already over?)"
+    os.kill(victim, signal.SIGSEGV)
+    worker.join(120)
+    assert len(errors) == 1 and isinstance(errors[0], EngineError), errors
+    line = str(errors[0])
+    assert "\n" not in line
+    assert "taps 0-2: engine stopped (killed by signal 11); last lines of log.liggghts" in line
+    assert not (tmp_path / "crash" / "taps.parquet").exists()
+
+    runner = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import pickle, sys; from tapcolumn.segment import run_segment; "
+            "run_segment(pickle.loads(sys.stdin.buffer.read()), [20.0] * 5, sys.argv[1])",
+            str(tmp_path / "orphan"),
+        ],
+        stdin=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+    )
+    runner.stdin.write(pickle.dumps(physics))
+    runner.stdin.close()
+    child = _wait_for(lambda: _driver_process(runner.pid))
+    assert child, "the runner started no driver"
+    runner.kill()
+    runner.wait()
+    assert _wait_for(lambda: not Path(f"/proc/{child}").exists() or _zombie(child), 10.0)
+
+
+def _zombie(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(") ")[1].startswith("Z")
+    except OSError:
+        return True
