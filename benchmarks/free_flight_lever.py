@@ -5,10 +5,13 @@ runs it), Gamma = 3, 10 and 20: per pour, one segment of `--taps` taps at consta
 a fresh pour, run by the library driver with every lever off (the `liggghts -in` taps to the
 byte) and with skip_free_flight. Reported per (mu, Gamma), summed over pours: flight steps and
 the share advanced analytically, steps integrated in the taps (the pour excluded; the settling
-after a different flight differs, so this one is noisy), the engine process's CPU (its
-TAPCOLUMN_CPU: start-up and the driver's Python included; indicative on a loaded machine), and
-how far the lever's taps are from the lever-off taps: largest |d phi_rigid| and the share of
-taps with the same gap code.
+after a different flight differs, so this one is noisy), CPU per tap (the rows' cpu_seconds:
+engine loop time scaled to the process's CPU, which leaves out the driver's Python work between
+runs) and the process CPU saved per tap (TAPCOLUMN_CPU, the driver's Python included; the pour
+is the same in both modes), both indicative on a loaded machine, and
+how far the lever's taps are from the lever-off taps: largest |d phi_rigid|, the share of taps
+with the same gap code, and the mean difference of phi_rigid paired by pour with its standard
+error over pours.
 
     nice -n 10 .venv/bin/python benchmarks/free_flight_lever.py   # ~10 min of CPU
 
@@ -23,6 +26,7 @@ import re
 import tempfile
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from tapcolumn.engine_log import flight_steps
@@ -51,6 +55,8 @@ def one_run(params, gamma: float, taps: int, work: Path, levers: tuple[str, ...]
         else sum(flight_steps(work / "log.liggghts")),
         "flight_skipped": sum(f[2] for f in flights),
         "cpu": float(_CPU_RE.search(log).group(1)),
+        # the rows' own CPU (loop times scaled to the process's CPU): taps only, no pour
+        "tap_cpu": float(table.cpu_seconds.sum()),
         "phi_rigid": table.phi_rigid.tolist(),
         "gap_code": table.gap_code.tolist(),
     }
@@ -63,6 +69,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--taps", type=int, default=3)
     ap.add_argument("--pours", type=int, default=2)
     ap.add_argument("--preset", default="accurate")
+    ap.add_argument("--name", default="free_flight_lever", help="output file name (no suffix)")
     args = ap.parse_args(argv)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -79,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
                         print(mu, gamma, seed, mode, {k: res[k] for k in list(res)[:4]}, flush=True)
     raw = pd.DataFrame(rows)
     OUT.mkdir(parents=True, exist_ok=True)
-    raw.to_csv(OUT / "free_flight_lever.csv", index=False)
+    raw.to_csv(OUT / f"{args.name}.csv", index=False)
     summary = []
     for (mu, gamma), cell in raw.groupby(["mu", "gamma"], sort=False):
         off = cell[cell["mode"] == "off"].set_index("pour")
@@ -92,6 +99,9 @@ def main(argv: list[str] | None = None) -> int:
         same = [
             a == b for p in off.index for a, b in zip(off.gap_code[p], on.gap_code[p], strict=True)
         ]
+        # paired by pour: the pours are independent, the taps of one chain are not
+        paired = np.array([np.mean(on.phi_rigid[p]) - np.mean(off.phi_rigid[p]) for p in off.index])
+        se = paired.std(ddof=1) / np.sqrt(len(paired)) if len(paired) > 1 else np.nan
         summary.append(
             {
                 "mu": mu,
@@ -103,9 +113,12 @@ def main(argv: list[str] | None = None) -> int:
                 "steps run /tap, off": off.steps_run.sum() / len(dphi),
                 "steps run /tap, lever": on.steps_run.sum() / len(dphi),
                 "step saving": off.steps_run.sum() / on.steps_run.sum(),
-                "CPU s/tap, off": off.cpu.sum() / len(dphi),
-                "CPU s/tap, lever": on.cpu.sum() / len(dphi),
+                "tap CPU s/tap, off": off.tap_cpu.sum() / len(dphi),
+                "tap CPU s/tap, lever": on.tap_cpu.sum() / len(dphi),
+                "process CPU saved s/tap": (off.cpu.sum() - on.cpu.sum()) / len(dphi),
                 "max |d phi_rigid|": max(dphi),
+                "mean d phi_rigid (lever - off)": paired.mean(),
+                "its s.e. (pours)": se,
                 "same gap code": sum(same) / len(same),
             }
         )
@@ -114,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
         f"# skip_free_flight lever: H = 1.846, N = 24, preset {args.preset}, {args.taps} taps x "
         f"{args.pours} pours per cell\n\n{table.to_markdown(index=False, floatfmt='.4g')}\n"
     )
-    (OUT / "free_flight_lever.md").write_text(text)
+    (OUT / f"{args.name}.md").write_text(text)
     print(text)
     return 0
 
