@@ -279,19 +279,14 @@ def scene_share(filled: dict[str, Any], name: str) -> dict[str, Any]:
     preset = filled["preset"]
     share = {
         key: copy.deepcopy(filled[key])
-        for key in (
-            "run",
-            "engine",
-            "engine_driver",
-            "driver_levers",
-            "preset",
-            "material",
-            "protocol",
-            "steady",
-            "outputs",
-        )
+        for key in ("run", "engine", "preset", "material", "protocol", "steady", "outputs")
         if key in filled
     }
+    # how the engine runs only when not the default: shares written before the knob existed
+    # stay as they were, so adding it re-runs no finished segment
+    for key, default in (("engine_driver", "process"), ("driver_levers", [])):
+        if filled.get(key, default) != default:
+            share[key] = copy.deepcopy(filled[key])
     share["scenes"] = [copy.deepcopy(scene)]
     share["presets"] = {preset: study["presets"][preset]}
     share["steady"]["widths"] = [w for w in filled["steady"]["widths"] if round(w, 6) == width]
