@@ -28,7 +28,8 @@ paper's "Simulation" section, and what is a choice of this engine:
   value within 1e-3, overlaps within [0, linearSlop].
 * Tap: the soft engines' kick, in the container's frame (an infinitely massive container): every
   disk gets -v0, free flight without gravity for round(2 v0 / g / dt) steps, -v0 again (dead
-  stop), gravity on, settle.
+  stop), gravity on, settle. `tap: comoving` (Column.comoving): container and disks launched
+  together, so only the flight without gravity and the dead stop (-v0).
 * Rest criterion: the soft decks' settle loop in time units: the largest translational disk KE
   below settle_ke_abs at a check every round(settle_check_steps dt_soft / dt) steps, within
   settle_budget; frictional columns past sleep_after that stayed below sleep_ke for sleep_time
@@ -274,6 +275,15 @@ class Column:
         self.run(round(2.0 * v0 / self.params.gravity / self.settings.dt))
         self.add_velocity(-v0)
 
+    def comoving(self, v0: float) -> None:
+        """Container and disks launched at v0 together (no launch impact, no velocity change in
+        the container's frame), free flight for 2 v0 / g, dead stop of the container."""
+        self.run(round(2.0 * v0 / self.params.gravity / self.settings.dt))
+        self.add_velocity(-v0)
+
+
+TAPS = ("kick", "comoving")  # the DeckPhysics.tap values this engine runs
+
 
 def dump_frame(params: DeckPhysics, state: ColumnState) -> str:
     """One frame of LAMMPS `dump custom id type x y z vx vy radius`, as the soft decks write."""
@@ -310,9 +320,10 @@ def run_chain(
     step and one record per tap, as tapcolumn.engine_log.parse_log gives them for the decks.
     """
     run_dir = Path(run_dir)
-    if params.tap != "kick":
+    if params.tap not in TAPS:
         raise EngineError(
-            f"scene {params.name}: tap = {params.tap!r} is not built in engine box2d (kick only)"
+            f"scene {params.name}: tap = {params.tap!r} is not built in engine box2d "
+            f"(only {', '.join(TAPS)})"
         )
     soft = params
     params = box2d_physics(params, settings)
@@ -353,7 +364,8 @@ def run_chain(
                 column = Column(params, settings, state)
                 if movie is not None:
                     column.movie = (every, movie)
-                column.kick(float(gamma))
+                tap = column.kick if params.tap == "kick" else column.comoving
+                tap(float(gamma))
                 checks, sleeps = column.settle("settle", f"{context} (tap {files.first_tap + k})")
                 state = column.state()
                 rec = {

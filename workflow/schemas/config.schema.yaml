@@ -270,9 +270,9 @@ $defs:
         exclusiveMinimum: 0
         maximum: 1
       tap:
-        description: How a tap is applied. `kick` is the paper's (container thrown at v0 = Gamma, exact container frame); `sine` is a lab-frame vibrating base.
+        description: How a tap is applied. `kick` is the paper's (container thrown at v0 = Gamma under the resting column, whose base strikes it; exact container frame); `comoving` launches container and disks at v0 together (no launch impact), the container stopping dead on landing as in the kick; `sine` is a lab-frame vibrating base.
         type: string
-        enum: [kick, sine]
+        enum: [kick, comoving, sine]
         default: kick
       sine_frequency:
         description: For tap = sine, the frequency nu of the one-period sine pulse of the base; the amplitude is A = Gamma g / (2 pi nu)^2.

@@ -251,8 +251,9 @@ $defs:
         exclusiveMinimum: 0
         maximum: 1
       tap:
+        description: How a tap is applied (kick, comoving or sine; see the config schema's scene tap).
         type: string
-        enum: [kick, sine]
+        enum: [kick, comoving, sine]
       sine_frequency:
         type: number
         exclusiveMinimum: 0
