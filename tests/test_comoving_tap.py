@@ -136,7 +136,8 @@ def test_soft_comoving_flight_only_relaxes_the_column(engine: str, tmp_path: Pat
 def test_box2d_comoving_flight_leaves_the_column_in_place(mu: float, tmp_path: Path) -> None:
     """Hard disks, N = 6, Gamma = 2: without gravity or a launch impulse no contact is loaded,
     so the comoving flight ends where it began (within float32 rounding, 1e-6) and the landing
-    gives every disk exactly -v0; the kick's column has moved by more than 0.01."""
+    gives every disk -v0 (within the settle criterion's speed); the kick's column has moved by
+    more than 0.01 (measured 0.09 frictional, 3.6 frictionless)."""
     shifts = {}
     for tap in ("comoving", "kick"):
         params = short_scene(6, mu, tap)
@@ -148,9 +149,12 @@ def test_box2d_comoving_flight_leaves_the_column_in_place(mu: float, tmp_path: P
         shift = np.hypot(np.subtract(after.x, state.x), np.subtract(after.y, state.y))
         shifts[tap] = float(shift.max())
         if tap == "comoving":
+            # the launch state is at rest only to the settle criterion: each disk slower than
+            # sqrt(2 settle_ke_abs / m) (Box2D's contacts then stop what pressed on them)
+            v_rest = math.sqrt(2.0 * params.settle_ke_abs / params.mass)
             assert shifts[tap] <= BOX2D_REST_TOLERANCE
-            assert np.allclose(after.vy, np.add(state.vy, -GAMMA), rtol=0, atol=1e-6)
-            assert np.allclose(after.vx, state.vx, rtol=0, atol=1e-6)
+            assert np.max(np.abs(np.add(after.vy, GAMMA))) <= v_rest
+            assert np.max(np.abs(after.vx)) <= v_rest
     assert shifts["kick"] > 0.01, shifts
 
 
