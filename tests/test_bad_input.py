@@ -116,7 +116,7 @@ def one_line(proc: Result | subprocess.CompletedProcess[str]) -> str:
 @pytest.mark.parametrize(
     ("path", "value", "field", "allowed"),
     [
-        ("scenes.0.tap", "shake", "scenes[0].tap = 'shake'", "kick, sine"),
+        ("scenes.0.tap", "shake", "scenes[0].tap = 'shake'", "kick, comoving, sine"),
         ("scenes.0.sine_frequency", 0.0, "scenes[0].sine_frequency = 0.0", "> 0"),
         ("scenes.0.sine_frequency", "fast", "scenes[0].sine_frequency = 'fast'", "number"),
         ("scenes.0.gamma_jitter", 0.6, "scenes[0].gamma_jitter = 0.6", "<= 0.5"),
