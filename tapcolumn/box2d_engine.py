@@ -13,6 +13,27 @@ paper's "Simulation" section, and what is a choice of this engine:
 * Solver: symplectic Euler, dt = 0.0031, 25 velocity and 25 position iterations, warm starting
   and continuous collision on (Box2D's defaults). Box2D 2.3 treats every impact slower than
   b2_velocityThreshold = 1.0 as perfectly inelastic (compiled in, not settable from Python).
+  Every choice is a `Box2DSettings` field, set from the config's `box2d:` section
+  (`box2d_settings`); the defaults are the paper's method.
+* Threshold and slop by a change of units: Box2D's compiled constants cannot be set, but the
+  units Box2D sees can. Column runs Box2D in length a x and time b t with
+  a = 0.005 / linear_slop and b = a * restitution_threshold, so Box2D's b2_velocityThreshold
+  1.0 is restitution_threshold and its b2_linearSlop 0.005 is linear_slop in the scene's units
+  (b2_polygonRadius, the edges' skin, is then 2 linear_slop). Positions and radii are given x a,
+  velocities x a / b, spins x 1 / b, gravity x a / b^2, the time step x b, moments of inertia
+  x a^2 (mass keeps its unit), and every value read back is converted the other way. The
+  equations of motion and Coulomb friction are the same in any units, so only the compiled
+  tolerances move; with the defaults a = b = 1 and every multiplication is by 1.0 exactly
+  (the rows are byte-identical to those of the unscaled engine). Box2D 2.3's other constants,
+  in scene units: lengths scale as 1 / a - b2_maxTranslation 2.0 per step (2 / a per step),
+  b2_maxLinearCorrection 0.2, b2_aabbExtension 0.1, the TOI target's 3 linearSlop; per-step or
+  dimensionless ones do not move - b2_maxRotation pi/2 per step, b2_baumgarte 0.2,
+  b2_toiBaugarte 0.75, b2_angularSlop 2 deg, b2_maxAngularCorrection 8 deg; Box2D's own
+  sleeping (off by default) mixes both - b2_timeToSleep 0.5 is 0.5 / b, b2_linearSleepTolerance
+  0.01 is 0.01 restitution_threshold, b2_angularSleepTolerance 2 deg per time unit is 2 deg / b.
+* Body order: the disks are created bottom to top (`poured`), top to bottom (`reversed`) or in
+  a fixed random order (`shuffled-<seed>`); Box2D's body and contact lists, and so the order its
+  sequential-impulse solver visits the contacts, follow the creation order.
 * Contact skin: an edge in Box2D has a radius of b2_polygonRadius = 2 b2_linearSlop = 0.01, so
   the edges sit that far outside x = 0, x = H and y = 0 and a disk touches a wall with its
   centre 1/2 from it; circles have no skin (two touch at r_a + r_b), so their radius is 1/2.
@@ -46,8 +67,9 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from contextlib import ExitStack
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -80,6 +102,69 @@ class Box2DSettings:
     continuous: bool = True
     sleeping: bool = False  # Box2D's own sleeping (see the module docstring)
     skin: bool = True  # edges outside the walls by their skin (False: on the walls, 0.01 narrower)
+    restitution_threshold: float = VELOCITY_THRESHOLD  # slower impacts are perfectly inelastic
+    linear_slop: float = LINEAR_SLOP  # Box2D's penetration allowance, in the scene's units
+    body_order: str = "poured"  # poured | reversed | shuffled-<seed>: the disks' creation order
+
+    @property
+    def length_scale(self) -> float:
+        """a: one unit of length is a of Box2D's (its linear slop is then `linear_slop`)."""
+        return LINEAR_SLOP / self.linear_slop
+
+    @property
+    def time_scale(self) -> float:
+        """b: one unit of time is b of Box2D's (its velocity threshold is then the setting's)."""
+        return self.length_scale * self.restitution_threshold / VELOCITY_THRESHOLD
+
+    def creation_order(self, n: int) -> list[int]:
+        """The disk ids in the order their bodies are created."""
+        if self.body_order == "poured":
+            return list(range(n))
+        if self.body_order == "reversed":
+            return list(range(n - 1, -1, -1))
+        seed = _shuffle_seed(self.body_order)
+        return [int(i) for i in np.random.default_rng(seed).permutation(n)]
+
+
+BODY_ORDER_RE = re.compile(r"^(poured|reversed|shuffled-[0-9]+)$")
+
+
+def _shuffle_seed(order: str) -> int:
+    if not BODY_ORDER_RE.match(order) or not order.startswith("shuffled-"):
+        raise EngineError(
+            f"box2d.body_order = {order!r} is not one of poured, reversed, shuffled-<seed>"
+        )
+    return int(order.removeprefix("shuffled-"))
+
+
+SETTING_FIELDS = (
+    "dt",
+    "velocity_iterations",
+    "position_iterations",
+    "warm_starting",
+    "continuous",
+    "sleeping",
+    "restitution_threshold",
+    "linear_slop",
+    "body_order",
+)  # the config's box2d section (workflow/schemas/config.schema.yaml)
+
+
+def box2d_settings(section: Mapping[str, Any] | None = None) -> Box2DSettings:
+    """The settings of a config's `box2d:` section (missing keys: the paper's defaults)."""
+    section = dict(section or {})
+    unknown = sorted(set(section) - set(SETTING_FIELDS))
+    if unknown:
+        raise EngineError(
+            f"box2d.{unknown[0]}: unknown Box2D setting (known: {', '.join(SETTING_FIELDS)})"
+        )
+    settings = Box2DSettings(**section)
+    for name in ("dt", "restitution_threshold", "linear_slop"):
+        value = getattr(settings, name)
+        if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+            raise EngineError(f"box2d.{name} = {value!r} is out of range: must be a number > 0")
+    settings.creation_order(1)  # a bad body_order fails here, before any world is built
+    return settings
 
 
 def box2d_physics(params: DeckPhysics, settings: Box2DSettings = Box2DSettings()) -> DeckPhysics:
@@ -153,87 +238,99 @@ class Column:
 
         self.params, self.settings, self.step = params, settings, state.step
         self.movie: tuple[int, Any] | None = None  # (every so many steps, open movie file)
+        # Box2D's units (module docstring): length a x, time b t; all 1.0 with the defaults
+        a, b = settings.length_scale, settings.time_scale
+        self.length, self.speed, self.rate = a, a / b, 1.0 / b
+        self.dt = settings.dt * b
         world = b2.b2World(gravity=(0.0, 0.0), doSleep=settings.sleeping)
         world.warmStarting = settings.warm_starting
         world.continuousPhysics = settings.continuous
         frictional = params.frictional
         disk_mu = params.mu if frictional else 0.0
         wall_mu = params.wall_mu**2 / params.mu if frictional else 0.0
+        # the edges' skin is b2_polygonRadius in Box2D's units, whatever the scale
         off = SKIN_WALL if settings.skin else 0.0
-        h = params.H
+        h, top = a * params.H, a * WALL_TOP
         walls = world.CreateStaticBody()
-        for a, b in (
-            ((-off, -off), (-off, WALL_TOP)),
-            ((h + off, -off), (h + off, WALL_TOP)),
+        for p, q in (
+            ((-off, -off), (-off, top)),
+            ((h + off, -off), (h + off, top)),
             ((-off, -off), (h + off, -off)),
         ):
             walls.CreateFixture(
-                shape=b2.b2EdgeShape(vertices=[a, b]),
+                shape=b2.b2EdgeShape(vertices=[p, q]),
                 friction=wall_mu,
                 restitution=params.restitution,
             )
-        self.bodies = []
-        for i in range(len(state.x)):
+        radius = a * RADIUS
+        # the disk's mass, and its inertia m r^2 / 2 only where friction can spin it
+        inertia = 0.5 * params.mass * radius**2 if frictional else 0.0
+        v, w = self.speed, self.rate
+        bodies: dict[int, Any] = {}
+        for i in settings.creation_order(len(state.x)):
             body = world.CreateDynamicBody(
-                position=(state.x[i], state.y[i]),
+                position=(a * state.x[i], a * state.y[i]),
                 angle=state.angle[i],
-                linearVelocity=(state.vx[i], state.vy[i]),
-                angularVelocity=state.omega[i],
+                linearVelocity=(v * state.vx[i], v * state.vy[i]),
+                angularVelocity=w * state.omega[i],
                 fixedRotation=not frictional,
                 allowSleep=settings.sleeping,
             )
             body.CreateFixture(
-                shape=b2.b2CircleShape(radius=RADIUS),
+                shape=b2.b2CircleShape(radius=radius),
                 density=1.0,
                 friction=disk_mu,
                 restitution=params.restitution,
             )
-            # the disk's mass, and its inertia m r^2 / 2 only where friction can spin it
-            inertia = 0.5 * params.mass * RADIUS**2 if frictional else 0.0
             body.massData = b2.b2MassData(mass=params.mass, center=(0.0, 0.0), I=inertia)
-            self.bodies.append(body)
+            bodies[i] = body
+        self.bodies = [bodies[i] for i in range(len(state.x))]  # id order, whatever the creation
         self.world = world
 
     def state(self) -> ColumnState:
-        bs = self.bodies
+        bs, a, v, w = self.bodies, self.length, self.speed, self.rate
         return ColumnState(
-            [b.position[0] for b in bs],
-            [b.position[1] for b in bs],
+            [b.position[0] / a for b in bs],
+            [b.position[1] / a for b in bs],
             [b.angle for b in bs],
-            [b.linearVelocity[0] for b in bs],
-            [b.linearVelocity[1] for b in bs],
-            [b.angularVelocity for b in bs],
+            [b.linearVelocity[0] / v for b in bs],
+            [b.linearVelocity[1] / v for b in bs],
+            [b.angularVelocity / w for b in bs],
             self.step,
         )
 
     def gravity(self, on: bool) -> None:
-        self.world.gravity = (0.0, -self.params.gravity if on else 0.0)
+        g = self.params.gravity * self.speed * self.rate  # a / b^2
+        self.world.gravity = (0.0, -g if on else 0.0)
 
     def run(self, steps: int) -> None:
-        s = self.settings
+        s, dt = self.settings, self.dt
         step = self.world.Step
         if self.movie is None:
             for _ in range(steps):
-                step(s.dt, s.velocity_iterations, s.position_iterations)
+                step(dt, s.velocity_iterations, s.position_iterations)
             self.step += steps
             return
         every, fh = self.movie
         for _ in range(steps):
-            step(s.dt, s.velocity_iterations, s.position_iterations)
+            step(dt, s.velocity_iterations, s.position_iterations)
             self.step += 1
             if self.step % every == 0:
                 fh.write(dump_frame(self.params, self.state()))
 
     def add_velocity(self, dvy: float) -> None:
+        dv = dvy * self.speed
         for b in self.bodies:
             vx, vy = b.linearVelocity
-            b.linearVelocity = (vx, vy + dvy)
+            b.linearVelocity = (vx, vy + dv)
 
     def ke_max(self) -> float:
-        return max(0.5 * self.params.mass * b.linearVelocity.lengthSquared for b in self.bodies)
+        scale = 1.0 / self.speed**2
+        m = self.params.mass
+        return max(0.5 * m * b.linearVelocity.lengthSquared * scale for b in self.bodies)
 
     def y_max(self) -> float:
-        return max(b.position[1] for b in self.bodies)
+        return max(b.position[1] for b in self.bodies) / self.length
 
     def put_to_rest(self) -> None:
         for b in self.bodies:
@@ -320,7 +417,9 @@ def run_chain(
     description = {
         "engine": "box2d",
         "settings": asdict(settings),
-        "wall_offset": SKIN_WALL if settings.skin else 0.0,
+        "wall_offset": (SKIN_WALL if settings.skin else 0.0) / settings.length_scale,
+        "length_scale": settings.length_scale,
+        "time_scale": settings.time_scale,
         "settle_check_time": soft.settle_check_steps * soft.dt,
         "physics": {k: v for k, v in asdict(params).items() if k != "pour_positions"},
         "restart_in": files.restart_in,

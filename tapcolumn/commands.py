@@ -20,7 +20,7 @@ from typing import Any
 from analysis import bowles_ashwin
 from analysis.figures import draw_figure
 from tapcolumn import config as cfg
-from tapcolumn import layout, progress, render, scene, tables
+from tapcolumn import engines, layout, progress, render, scene, tables
 from tapcolumn.chain import segment
 from tapcolumn.errors import TapcolumnError
 from tapcolumn.segment import MOVIE_FILE, TAPS_FILE, run_segment
@@ -172,13 +172,15 @@ def _tap(args: argparse.Namespace) -> int:
         gamma_max=max(scene.gamma_ceiling(config), args.gamma),
         dt=args.dt,
     )
+    engine = args.engine or config["engine"]
     table = run_segment(
         physics,
         [args.gamma] * args.taps,
         args.out,
         restart_in=args.restart,
-        engine=args.engine or config["engine"],
+        engine=engine,
         monitor_overlap_every=args.monitor_overlap,
+        engine_settings=engines.config_settings(engine, config),
     )
     print(
         f"{args.out}/{TAPS_FILE}: {len(table)} taps, mean phi {table.phi.mean():.4f}, "
@@ -270,6 +272,7 @@ def _segment(args: argparse.Namespace) -> int:
         keep_dump=seg.config["outputs"]["settled_dumps"],
         engine_log=seg.config["outputs"]["engine_logs"],
         annotate=seg.chain_columns,
+        engine_settings=engines.config_settings(seg.config["engine"], seg.config),
     )
     # the wall time is what `tapcolumn status` reads (progress.SEGMENT_DONE_RE): Snakemake
     # touches a job's outputs at its end, so their mtimes do not say when the segment started
@@ -358,6 +361,7 @@ def _movie(args: argparse.Namespace) -> int:
         engine=config["engine"],
         progress_label=f"{args.scene} movie tap",
         movie_every=every,
+        engine_settings=engines.config_settings(config["engine"], config),
     )
     print(
         f"{args.out}/{MOVIE_FILE}: one tap at Gamma = {args.gamma:g} of {args.scene}, "

@@ -266,9 +266,10 @@ def snapshot(raw: dict[str, Any], source: str = "config") -> dict[str, Any]:
 def scene_share(filled: dict[str, Any], name: str) -> dict[str, Any]:
     """The part of a study snapshot that one scene's segments depend on, as a loadable config.
 
-    Only that scene, the steady widths that are its own, the preset it runs with; the analysis
-    section (tables only) is left to its defaults. Editing another scene leaves it unchanged,
-    so Snakemake re-runs only the segments of the scene that changed.
+    Only that scene, the steady widths that are its own, the preset it runs with, and the box2d
+    section when box2d is the engine; the analysis section (tables only) is left to its
+    defaults. Editing another scene leaves it unchanged, so Snakemake re-runs only the segments
+    of the scene that changed.
     """
     study = validate(copy.deepcopy(filled))
     index = next((i for i, s in enumerate(study["scenes"]) if s["name"] == name), None)
@@ -282,6 +283,8 @@ def scene_share(filled: dict[str, Any], name: str) -> dict[str, Any]:
         for key in ("run", "engine", "preset", "material", "protocol", "steady", "outputs")
         if key in filled
     }
+    if filled.get("engine") == "box2d":  # the deck engines' segments do not read it
+        share["box2d"] = copy.deepcopy(filled.get("box2d", {}))
     share["scenes"] = [copy.deepcopy(scene)]
     share["presets"] = {preset: study["presets"][preset]}
     share["steady"]["widths"] = [w for w in filled["steady"]["widths"] if round(w, 6) == width]

@@ -17,7 +17,8 @@ knowing which engine ran.
   killed launcher would leave its child running).
 * box2d: the paper's hard-disk method, Box2D 2.3.10 from the PyPI wheel `Box2D` pinned in
   requirements.txt (a manylinux wheel: no C++ build step). It has no deck and no executable: it
-  runs in this process (`module`, tapcolumn.box2d_engine.run_chain), from the same DeckPhysics.
+  runs in this process (`module`, tapcolumn.box2d_engine.run_chain), from the same DeckPhysics,
+  with the solver choices of the config's `box2d:` section (`settings_section`).
 """
 
 from __future__ import annotations
@@ -26,9 +27,11 @@ import importlib.util
 import os
 import shutil
 import sysconfig
+from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
+from typing import Any
 
 from tapcolumn.errors import EngineError
 
@@ -49,6 +52,8 @@ class Engine:
     # the module of tapcolumn whose run_chain runs it in this process ("" : an executable)
     module: str = ""
     python_package: str = ""  # the package that module needs, for find()
+    # the config section of that module's own solver choices ("": none)
+    settings_section: str = ""
 
 
 ENGINES = {
@@ -83,6 +88,7 @@ ENGINES = {
         restart_signature=b"tapcolumn-box2d-restart",
         module="tapcolumn.box2d_engine",
         python_package="Box2D",
+        settings_section="box2d",
     ),
 }
 
@@ -94,6 +100,13 @@ def spec(engine: str) -> Engine:
     except KeyError:
         known = ", ".join(sorted(ENGINES))
         raise EngineError(f"engine = {engine!r} is not one of {known}") from None
+
+
+def config_settings(engine: str, config: Mapping[str, Any]) -> dict[str, Any] | None:
+    """The section of a validated config holding `engine`'s solver choices (box2d: `box2d:`),
+    for tapcolumn.segment.run_segment; None for an engine that has none (the deck engines)."""
+    section = spec(engine).settings_section
+    return dict(config.get(section, {})) if section else None
 
 
 def find(engine: str = "liggghts") -> str:

@@ -15,8 +15,9 @@ import math
 import os
 import shutil
 import tempfile
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 
@@ -76,11 +77,14 @@ def run_segment(
     keep_dump: bool = True,
     engine_log: str = "keep",
     annotate: Callable[[pd.DataFrame], pd.DataFrame] | None = None,
+    engine_settings: Mapping[str, Any] | None = None,
 ) -> pd.DataFrame:
     """Run `gammas` taps in one engine process; on success out_dir holds `outputs(engine)`.
 
     `annotate` adds columns to the per-tap rows before they are written (the workflow's chain
-    columns), so a segment's table is computed once, by the job that ran it.
+    columns), so a segment's table is computed once, by the job that ran it. `engine_settings`
+    is an in-process engine's config section (engines.config_settings: box2d's solver choices;
+    None: its defaults); the deck engines take none.
     """
     if len(gammas) == 0:
         raise EngineError(f"scene {params.name}: a segment needs at least one tap")
@@ -99,6 +103,9 @@ def run_segment(
         )
     if restart_in is not None:
         restart_in = validate_restart(restart_in, engine)
+    module = importlib.import_module(record.module) if record.module else None
+    # a bad solver choice fails here, before any scratch directory
+    solver = module.box2d_settings(engine_settings) if module is not None else None
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     scratch = Path(tempfile.mkdtemp(prefix=".segment-", dir=out_dir))
@@ -112,10 +119,9 @@ def run_segment(
         (scratch / files.gamma_file).write_text("".join(f"{g:.10g}\n" for g in gammas))
         context = f"scene {params.name}, taps {first_tap}-{first_tap + len(gammas) - 1}"
         log = scratch / record.log_name
-        if record.module:
+        if module is not None:
             # in this process (box2d): the same files as a deck run, DECK_FILE its description
-            runner = importlib.import_module(record.module).run_chain
-            physics, start_step, records = runner(params, gammas, scratch, files)
+            physics, start_step, records = module.run_chain(params, gammas, scratch, files, solver)
             table = tap_rows(physics, records, start_step, scratch / files.dump_file, {})
         else:
             write_deck(params, scratch / DECK_FILE, files, engine)

@@ -17,6 +17,65 @@ properties:
     type: string
     enum: [liggghts, lammps, box2d]
     default: liggghts
+  box2d:
+    description: >
+      The solver choices of engine box2d (docs/box2d.md); the defaults are the paper's method
+      (Box2D 2.3's own values). Read only when engine is box2d.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      dt:
+        description: Box2D's fixed time step (paper 0.0031 sqrt(sigma/g)).
+        type: number
+        exclusiveMinimum: 0
+        default: 0.0031
+      velocity_iterations:
+        description: Velocity iterations of the sequential-impulse solver per step (paper 25).
+        type: integer
+        minimum: 1
+        default: 25
+      position_iterations:
+        description: Position (penetration) iterations per step (paper 25).
+        type: integer
+        minimum: 1
+        default: 25
+      warm_starting:
+        description: Start each step's contact impulses from the previous step's (Box2D's default).
+        type: boolean
+        default: true
+      continuous:
+        description: Continuous collision (time of impact) for fast disks (Box2D's default).
+        type: boolean
+        default: true
+      sleeping:
+        description: >
+          Box2D's own sleeping (a body slower than 0.01 for 0.5 time units freezes). Off: the
+          rest criterion of the soft decks alone decides when a tap has settled.
+        type: boolean
+        default: false
+      restitution_threshold:
+        description: >
+          Impact speed below which Box2D makes an impact perfectly inelastic (compiled
+          b2_velocityThreshold 1.0), set exactly by a change of Box2D's units.
+        type: number
+        exclusiveMinimum: 0
+        default: 1.0
+      linear_slop:
+        description: >
+          Box2D's penetration allowance (compiled b2_linearSlop 0.005; the edges' skin is twice
+          it), set exactly by a change of Box2D's units: settled contacts overlap by 0 to this.
+        type: number
+        exclusiveMinimum: 0
+        default: 0.005
+      body_order:
+        description: >
+          The order the disks' bodies are created in, which sets the order the solver visits
+          their contacts: `poured` (bottom to top), `reversed`, or `shuffled-<seed>` (a fixed
+          random order).
+        type: string
+        pattern: "^(poured|reversed|shuffled-[0-9]+)$"
+        default: poured
   preset:
     description: Name of the accuracy preset (a key of `presets`) used by every scene.
     type: string
