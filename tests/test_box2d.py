@@ -197,3 +197,124 @@ def test_box2d_sleeping_is_off_unless_chosen() -> None:
             assert abs(steps * 0.0031 - 0.5) <= 0.1, steps
         else:
             assert steps == 1000 and column.bodies[0].awake
+
+
+# --- the solver choices (config section box2d, Box2DSettings) ----------------------------------
+
+# sha256 of the physics rows (row_digest) of two chains run by the engine before its solver
+# choices became settings (commit f98b3b6: no change of units): the defaults must give them
+UNSCALED_DIGESTS = {
+    (1.28, 17, 0.5, 7): "b08e5e5536f4c9c00bd011f15436335123bb58bf9e4e064996b17f15cebe0046",
+    (1.846, 24, 1e-5, 3): "46bc7c44c17336149a3910a4def2a5542e6a930246b60b7656bdc543d791a4ff",
+}
+
+
+def row_digest(table: pd.DataFrame) -> str:
+    """sha256 of every physics value of the rows (floats by repr, arrays as lists)."""
+    import hashlib
+    import json
+
+    def plain(v: object) -> object:
+        if isinstance(v, list | np.ndarray):
+            return np.asarray(v).tolist()
+        return v.item() if hasattr(v, "item") else v
+
+    rows = [{k: plain(v) for k, v in r.items()} for r in physics_rows(table).to_dict("records")]
+    return hashlib.sha256(json.dumps(rows, sort_keys=True).encode()).hexdigest()
+
+
+@pytest.mark.engine
+@pytest.mark.parametrize("scene_key", list(UNSCALED_DIGESTS))
+def test_default_settings_give_the_rows_of_the_unscaled_engine(
+    tmp_path: Path, scene_key: tuple
+) -> None:
+    """The config's default box2d section (a = b = 1) and no section at all give rows equal to
+    the last bit to those of the engine before the change of units (Gamma 3 and 10)."""
+    h, n, mu, seed = scene_key
+    params = box2d_scene(h, n, mu, seed=seed)
+    for name, section in (("none", None), ("config", CONFIG["box2d"])):
+        table = run_segment(
+            params, [3.0, 10.0], tmp_path / name, engine="box2d", engine_settings=section
+        )
+        assert row_digest(table) == UNSCALED_DIGESTS[scene_key], name
+
+
+def impact_with(speed: float, settings: b2e.Box2DSettings) -> float:
+    """e_eff of one disk moving down onto the base at `speed` (scene units), no gravity."""
+    params = b2e.box2d_physics(box2d_scene(H_WIDE, 1, 1e-5), settings)
+    state = b2e.ColumnState([H_WIDE / 2], [0.55], [0.0], [0.0], [-speed], [0.0])
+    column = b2e.Column(params, settings, state)
+    column.run(math.ceil(0.1 / speed / settings.dt) + 20)  # well past the impact
+    return column.state().vy[0] / speed
+
+
+@pytest.mark.engine
+def test_restitution_threshold_is_the_settings_by_a_change_of_units() -> None:
+    """At impact speed 0.5 the default threshold (1.0) makes the impact perfectly inelastic;
+    restitution_threshold 0.1 gives it e = 0.058 (within 5 %), still 0 below 0.1 (at 0.05)."""
+    assert abs(impact_with(0.5, b2e.Box2DSettings())) <= 1e-6
+    low = b2e.Box2DSettings(restitution_threshold=0.1)
+    assert abs(impact_with(0.5, low) - TARGET_RESTITUTION) <= 0.05 * TARGET_RESTITUTION
+    assert abs(impact_with(0.05, low)) <= 1e-6
+
+
+@pytest.mark.engine
+@pytest.mark.parametrize("slop", [0.002, 0.01])
+def test_linear_slop_bounds_the_settled_overlaps(tmp_path: Path, slop: float) -> None:
+    """Settled contacts overlap by at most linear_slop (float32: + 1e-5), and the fast landings
+    reach it (the largest overlap >= 0.9 slop): 2.5 and 0.5 x Box2D's compiled 0.005. The
+    frictionless columns stay on the model's zigzag and stacked gaps."""
+    params = box2d_scene(H_WIDE, 24, 1e-5)
+    table = run_segment(
+        params, [5.0, 10.0], tmp_path, engine="box2d", engine_settings={"linear_slop": slop}
+    )
+    largest = np.maximum(table.pair_overlap, table.wall_overlap).max()
+    assert 0.9 * slop <= largest <= slop + 1e-5, (slop, largest)
+    assert table.on_model.all() and all(set(c) <= {"z", "s"} for c in table.gap_code)
+
+
+@pytest.mark.engine
+def test_body_order_keeps_disk_ids_and_segments_chain_exactly(tmp_path: Path) -> None:
+    """Reversed and shuffled creation orders keep the rows' disk ids (heights ascending, on the
+    model's gaps), and a non-default order (with the units changed too) still gives the same
+    rows split into two segments through a restart as in one run."""
+    params = box2d_scene(1.28, 17, 1e-5, seed=5)
+    section = {"body_order": "shuffled-3", "linear_slop": 0.002, "restitution_threshold": 0.1}
+    whole = run_segment(params, [3.0, 5.0], tmp_path / "a", engine="box2d", engine_settings=section)
+    run_segment(params, [3.0], tmp_path / "s0", engine="box2d", engine_settings=section)
+    second = run_segment(
+        params,
+        [5.0],
+        tmp_path / "s1",
+        restart_in=tmp_path / "s0" / "final.restart",
+        first_tap=1,
+        engine="box2d",
+        engine_settings=section,
+    )
+    assert row_digest(whole.iloc[1:]) == row_digest(second)
+    rev = run_segment(
+        params, [3.0], tmp_path / "r", engine="box2d", engine_settings={"body_order": "reversed"}
+    )
+    for table in (whole, rev):
+        assert table.order_ok.all() and table.on_model.all()
+
+
+def test_box2d_section_is_validated_and_in_the_scene_share() -> None:
+    """A bad box2d key is one line naming it; the scene share (what the workflow's segments
+    depend on) carries the section when box2d is the engine, and only then."""
+    raw = {"engine": "box2d", "scenes": [{"H": 1.846, "mu": 0.5}]}
+    with pytest.raises(cfg.ConfigError, match=r"box2d\.body_order") as exc:
+        cfg.validate(copy.deepcopy(raw | {"box2d": {"body_order": "sideways"}}))
+    assert "\n" not in str(exc.value)
+    with pytest.raises(cfg.ConfigError, match=r"box2d\.linear_slop"):
+        cfg.validate(copy.deepcopy(raw | {"box2d": {"linear_slop": 0.0}}))
+    name = "H1.846_N24_mu0.5"
+    default = cfg.scene_share(cfg.snapshot(raw), name)
+    assert default["box2d"] == CONFIG["box2d"]
+    changed = cfg.scene_share(cfg.snapshot(raw | {"box2d": {"velocity_iterations": 100}}), name)
+    assert cfg.dump(changed) != cfg.dump(default)
+    soft = {**raw, "engine": "liggghts", "box2d": {"velocity_iterations": 100}}
+    assert "box2d" not in cfg.scene_share(cfg.snapshot(soft), name)
+    assert b2e.box2d_settings(CONFIG["box2d"]) == b2e.Box2DSettings()
+    with pytest.raises(EngineError, match="box2d.body_order"):
+        b2e.box2d_settings({"body_order": "shuffled-x"})
