@@ -143,3 +143,55 @@ studies:
     cells:
       - {mu: [0.5, 1.0e-5], gamma: [1.0, 5.0, 20.0]}
     pours: {first_seed: 1, count: 1}
+
+  # The paper's own method (engine box2d, hard disks, Box2D 2.3.10 at the paper's settings) on
+  # paired_pours' pours and protocol, against its LIGGGHTS accurate setting and its fitted rigid
+  # limit (read from its runs table, never rerun: results/studies/paired_pours/runs.csv, else
+  # data/studies/paired_pours_runs.csv), and the Box2D choices ablated one at a time at the wide
+  # channel (issue 16). Each ablation's settle times and failed pours say whether it came to rest.
+  hard_vs_soft:
+    description: >
+      Hard disks (Box2D, the paper's method) against soft contacts (LIGGGHTS accurate and the
+      rigid limit of the paired_pours study) on the same pours (a fresh pour, 2 transient taps,
+      the third kept): mean phi, phi_rigid, stacked gaps per column, sigma_V^2 of V_rigid and
+      cost per tap; then each Box2D choice changed alone at H = 1.846 against the paper's.
+    taps: 3
+    transient: 2
+    volume: rigid
+    defaults: {engine: box2d}
+    settings:
+      box2d: {}
+      # ablations: the wide channel only, 40 pours each
+      iter100:
+        box2d: {velocity_iterations: 100, position_iterations: 100}
+        only: {H: [1.846]}
+        pours: {count: 40}
+      dt0.00031:
+        box2d: {dt: 0.00031}
+        only: {H: [1.846]}
+        pours: {count: 40}
+      threshold0.01:
+        box2d: {restitution_threshold: 0.01}
+        only: {H: [1.846]}
+        pours: {count: 40}
+      no_warm_start:
+        box2d: {warm_starting: false}
+        only: {H: [1.846]}
+        pours: {count: 40}
+      reversed:
+        box2d: {body_order: reversed}
+        only: {H: [1.846]}
+        pours: {count: 40}
+      sleeping:
+        box2d: {sleeping: true}
+        only: {H: [1.846]}
+        pours: {count: 40}
+      # comoving: {tap: comoving, only: {H: [1.846]}, pours: {count: 40}}  # the co-moving
+      #   launch (container and grains given v0 together), once `tap: comoving` is in
+    cells:
+      - {H: 1.846, mu: [0.5, 1.0e-5], gamma: [3.0, 10.0], pours: {count: 100}}
+      - {H: 1.28, mu: [0.5, 1.0e-5], gamma: [3.0, 10.0]}
+    pours: {first_seed: 1001, count: 40}
+    # a variant that never comes to rest fails its pours; they are counted, not fatal
+    failures: {allowed: 40}
+    resources: {runtime: 240}

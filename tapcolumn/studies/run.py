@@ -137,6 +137,7 @@ def run_pour(
             scratch,
             engine=spec.knobs["engine"],
             progress_label=f"{spec.label()}, seed {seed}",
+            engine_settings=spec.box2d or None,
         )
         failure = ""
         if keep is not None:

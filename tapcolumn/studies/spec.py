@@ -84,6 +84,9 @@ class CellSpec:
     pours: PourPlan
     failures: Failures = field(default_factory=Failures)
     keep_failed: bool = True
+    # engine box2d: its solver choices, the base config's box2d section with the knob's keys
+    # over it ({} for the deck engines)
+    box2d: dict[str, Any] = field(default_factory=dict)
 
     def fingerprint(self) -> str:
         """Hash of everything a pour's result depends on besides its seed (not the pour plan):
@@ -96,6 +99,8 @@ class CellSpec:
             "taps": self.taps,
             "transient": self.transient,
         }
+        if self.box2d:  # only box2d cells have one: the deck engines' fingerprints are unchanged
+            physics["box2d"] = self.box2d
         text = json.dumps(physics, sort_keys=True, default=float)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -169,16 +174,27 @@ def name_of(knobs: Mapping[str, Any]) -> str:
     return "_".join(f"{LABELS.get(k, k)}{format_value(knobs[k])}" for k in keys)
 
 
+GRID_KEYS = ("pours",)  # the keys a cell grid may carry besides knobs
+
+
 def expand_grids(grids: list[Mapping[str, Any]]) -> list[dict[str, Any]]:
     """The cells of a list of grids: per grid the product of its lists, in order, deduplicated."""
-    cells: list[dict[str, Any]] = []
+    return [cell for cell, _ in expand_grids_with_pours(grids)]
+
+
+def expand_grids_with_pours(
+    grids: list[Mapping[str, Any]],
+) -> list[tuple[dict[str, Any], dict[str, Any]]]:
+    """(cell, its grid's pour-plan overrides) of every cell; a cell listed twice keeps the first."""
+    cells: list[tuple[dict[str, Any], dict[str, Any]]] = []
     for grid in grids:
-        keys = list(grid)
-        values = [v if isinstance(v, list) else [v] for v in grid.values()]
+        knobs = {k: v for k, v in grid.items() if k not in GRID_KEYS}
+        keys = list(knobs)
+        values = [v if isinstance(v, list) else [v] for v in knobs.values()]
         for combo in itertools.product(*values):
             cell = dict(zip(keys, combo, strict=True))
-            if cell not in cells:
-                cells.append(cell)
+            if all(cell != c for c, _ in cells):
+                cells.append((cell, dict(grid.get("pours", {}))))
     return cells
 
 
@@ -205,12 +221,12 @@ def _plan(raw: Mapping[str, Any], where: str) -> PourPlan:
 
 
 def base_of(path: Path, source: str) -> dict[str, Any]:
-    """The base config's material, presets, default preset and engine (validated)."""
+    """The base config's material, presets, default preset, engine and box2d section."""
     try:
         base = cfg.load(path)
     except cfg.ConfigError as exc:
         raise StudyError(f"{source}: base_config: {exc}") from None
-    return {k: base[k] for k in ("material", "presets", "preset", "engine")}
+    return {k: base[k] for k in ("material", "presets", "preset", "engine", "box2d")}
 
 
 def build_study(
@@ -237,9 +253,10 @@ def build_study(
         raise StudyError(
             f"{source}: {where}.transient = {raw['transient']} must be < taps = {raw['taps']}"
         )
-    cells = expand_grids(raw["cells"])
+    expanded = expand_grids_with_pours(raw["cells"])
+    cells = [c for c, _ in expanded]
     for i, grid in enumerate(raw["cells"]):
-        unknown = sorted(set(grid) - allowed)
+        unknown = sorted(set(grid) - allowed - set(GRID_KEYS))
         if unknown:
             raise StudyError(
                 f"{source}: {where}.cells[{i}]: unknown knob {unknown[0]!r} "
@@ -257,15 +274,22 @@ def build_study(
                 f"{source}: {where}.settings.{setting}: knob {clash[0]!r} is also a cell knob "
                 "(a knob is a setting's or a cell's, not both)"
             )
-        plan_raw = {**raw["pours"], **entry.get("pours", {})}
-        _check(plan_raw, pours_schema, source, f"{where}.settings.{setting}.pours")
-        plan = _plan(plan_raw, f"{source}: {where}.settings.{setting}.pours")
         unknown = sorted(set(entry.get("only", {})) - allowed)
         if unknown:
             raise StudyError(
                 f"{source}: {where}.settings.{setting}.only: unknown knob {unknown[0]!r}"
             )
         merged = {"engine": base["engine"], "preset": base["preset"], **raw["defaults"], **knobs}
+        solver = {}
+        if "box2d" in merged:  # the defaults' and the setting's keys, one by one
+            merged["box2d"] = {**raw["defaults"].get("box2d", {}), **knobs.get("box2d", {})}
+            if merged["engine"] != "box2d":
+                raise StudyError(
+                    f"{source}: {where}.settings.{setting}: knob 'box2d' needs engine box2d "
+                    f"(engine = {merged['engine']!r})"
+                )
+        if merged["engine"] == "box2d":
+            solver = {**base["box2d"], **merged.get("box2d", {})}
         preset_name = merged["preset"]
         if preset_name not in base["presets"]:
             known = ", ".join(sorted(base["presets"]))
@@ -276,9 +300,12 @@ def build_study(
         preset_keys = set(base["presets"][preset_name])
         preset = {**base["presets"][preset_name]}
         preset.update({k: v for k, v in merged.items() if k in preset_keys})
-        for cell, cell_name in zip(cells, names, strict=True):
+        for (cell, grid_pours), cell_name in zip(expanded, names, strict=True):
             if not _selected({**merged, **cell}, entry.get("only", {})):
                 continue
+            plan_raw = {**raw["pours"], **grid_pours, **entry.get("pours", {})}
+            _check(plan_raw, pours_schema, source, f"{where}.settings.{setting}.pours")
+            plan = _plan(plan_raw, f"{source}: {where}.settings.{setting}.pours")
             missing = [k for k in REQUIRED if k not in {**merged, **cell}]
             if missing:
                 raise StudyError(
@@ -299,6 +326,7 @@ def build_study(
                     pours=plan,
                     failures=Failures(**raw["failures"]),
                     keep_failed=raw["keep_failed"],
+                    box2d=dict(solver),
                 )
             )
     if len(set(names)) != len(names):

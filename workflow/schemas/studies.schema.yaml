@@ -75,12 +75,16 @@ $defs:
         description: >
           The cells every setting runs: a list of grids, each a mapping knob -> value or list of
           values; a grid is the product of its lists, the cells are the union of the grids. A knob
-          may be a setting's or a cell's, not both.
+          may be a setting's or a cell's, not both. A grid may carry `pours`: overrides of the
+          study's pour plan for its cells (a setting's own `pours` override both).
         type: array
         minItems: 1
         items:
           type: object
           minProperties: 1
+          properties:
+            pours:
+              type: object
           additionalProperties:
             type: [number, string, array]
       pours:
@@ -269,3 +273,20 @@ $defs:
         description: Mass of one disk (the column weighs N x disk_mass); default the base config's total_mass / N.
         type: number
         exclusiveMinimum: 0
+      box2d:
+        description: >
+          Solver choices of engine box2d (the keys of the config's box2d section,
+          workflow/schemas/config.schema.yaml), merged over the base config's section; a
+          setting's keys override the study defaults' one by one. Engine box2d only.
+        type: object
+        additionalProperties: false
+        properties:
+          dt: {type: number, exclusiveMinimum: 0}
+          velocity_iterations: {type: integer, minimum: 1}
+          position_iterations: {type: integer, minimum: 1}
+          warm_starting: {type: boolean}
+          continuous: {type: boolean}
+          sleeping: {type: boolean}
+          restitution_threshold: {type: number, exclusiveMinimum: 0}
+          linear_slop: {type: number, exclusiveMinimum: 0}
+          body_order: {type: string, pattern: "^(poured|reversed|shuffled-[0-9]+)$"}
