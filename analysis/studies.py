@@ -11,7 +11,10 @@ settings by name, so a summary does not depend on the order the pours ran in.
   comparison with the stiffest setting on the same pours;
 * accuracy_settings / settings_table: per setting, its error against cost, with the Pareto front;
 * engine_cells / engine_comparison: the cross-engine check (jackknife errors over pours);
-* jitter_table, cost_table, speed_table: the exploration, cost-vs-N and engine-speed tables.
+* jitter_table, cost_table, speed_table: the exploration, cost-vs-N and engine-speed tables;
+* pour_cells / hard_vs_soft / hard_ablations: hard disks (box2d) per cell against the soft
+  contacts of paired_pours on the same pours (LIGGGHTS accurate and the rigid limit), and each
+  Box2D choice changed alone against the paper's.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ from collections.abc import Mapping
 import numpy as np
 import pandas as pd
 
-from analysis import pour_stats
+from analysis import geometry, pour_stats
 from analysis.pareto import pareto_front
 from analysis.pour_stats import sem
 from analysis.rigid_limit import FIT_POINTS, paired_bootstrap_means, rigid_limit, stiffness_sweep
@@ -383,3 +386,184 @@ def engine_doc_table(table: pd.DataFrame, a: str = "liggghts", b: str = "lammps"
             f"| {pm(row[f'V_var_{b}'], row[f'V_var_se_{b}'], 4)} | {r.dVvar_z:+.2f} |"
         )
     return "\n".join(lines)
+
+
+# --- hard disks against soft contacts (study hard_vs_soft) ---------------------------------------
+
+HARD_PAPER = "box2d"  # the hard_vs_soft setting that is the paper's method
+SOFT_ACCURATE = "E4e+08_dt0.05"  # paired_pours' setting at the accurate preset (LIGGGHTS)
+MATCH = ["cell", "N"]  # a hard and a soft cell are the same cell: same knobs, same column
+
+
+def stacked_gaps(pours: pd.DataFrame) -> pd.Series:
+    """Stacked gaps per column of each pour's last tap (gap code character geometry.STACKED)."""
+    return pours.gap_code_last.fillna("").astype(str).str.count(geometry.STACKED)
+
+
+def _mean_se(values: pd.Series) -> tuple[float, float]:
+    v = np.asarray(values, dtype=float)
+    return (float(v.mean()), sem(v)) if len(v) else (np.nan, np.nan)
+
+
+def pour_cells(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per (setting, cell) over its pours that ran: mean phi and phi_rigid (pooled over kept
+    taps) with jackknife s.e. over pours, stacked gaps per column (last tap) with s.e.,
+    sigma_V^2 of V_rigid (var over every kept tap, ddof 1) with jackknife s.e., CPU s per kept
+    tap, mean settling time (time units), and the pours that failed (e.g. never came to rest)."""
+    rows = []
+    for _, cell in cell_groups(runs):
+        for setting, g in cell.groupby("setting", sort=True):
+            ok = succeeded(g).reset_index(drop=True)
+            row = {"setting": setting, **_cell_knobs(g), "N": int(g.N.iloc[0]), "pours": len(ok)}
+            for col in ("phi", "phi_rigid"):
+                row[f"{col}_mean"] = pour_stats.pooled_mean(ok, col) if len(ok) else np.nan
+                row[f"{col}_se"] = pour_stats.jackknife_se(
+                    ok, lambda t, c=col: pour_stats.pooled_mean(t, c)
+                )
+            row["stacked_mean"], row["stacked_se"] = _mean_se(stacked_gaps(ok))
+            row["V_var"] = pour_stats.pooled_var(ok, "V_rigid") if len(ok) else np.nan
+            row["V_var_se"] = pour_stats.jackknife_se(
+                ok, lambda t: pour_stats.pooled_var(t, "V_rigid")
+            )
+            weights = ok.kept.to_numpy(dtype=float)
+            row["cpu_per_tap"] = (
+                float(np.average(ok.cpu_per_tap_kept, weights=weights)) if len(ok) else np.nan
+            )
+            row["settle_time"] = (
+                float(np.average(ok.settle_time_kept, weights=weights)) if len(ok) else np.nan
+            )
+            row["failed_pours"] = len(g) - len(ok)
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def paired_difference(a: pd.Series, b: pd.Series) -> dict[str, float]:
+    """a - b over the pours (index: seed) both have: n, mean, its s.e. and z = mean / s.e."""
+    common = a.index.intersection(b.index)
+    d = (a[common] - b[common]).to_numpy(dtype=float)
+    mean = float(d.mean()) if len(d) else np.nan
+    se = sem(d) if len(d) > 1 else np.nan
+    return {"n": len(d), "mean": mean, "se": se, "z": mean / se if se > 0 else np.nan}
+
+
+def _by_seed(g: pd.DataFrame, values: pd.Series) -> pd.Series:
+    return pd.Series(np.asarray(values, dtype=float), index=g.seed.to_numpy())
+
+
+def hard_vs_soft(
+    hard: pd.DataFrame,
+    soft: pd.DataFrame | None,
+    base: Mapping[str, float],
+    n_boot: int = N_BOOT,
+    rng_seed: int = BOOT_SEED,
+) -> pd.DataFrame:
+    """pour_cells of the hard runs, each row against the soft study (paired_pours) on the same
+    cell (MATCH) and the same pours (seeds both ran): LIGGGHTS accurate (SOFT_ACCURATE), its
+    own pour_cells numbers and the paired differences hard - soft of phi_rigid and of stacked
+    gaps with s.e. and z; the soft rigid limit phi_inf (pour_summary, fitted over those pours,
+    paired-bootstrap s.e.) and dphi_inf = phi_rigid - phi_inf with s.e. (quadrature) and z.
+    The soft columns are NaN where the soft study has no such cell (or no soft table is given)."""
+    table = pour_cells(hard)
+    soft_cols = [
+        "soft_pours",
+        "soft_phi_rigid_mean",
+        "soft_phi_rigid_se",
+        "soft_stacked_mean",
+        "soft_stacked_se",
+        "soft_V_var",
+        "soft_V_var_se",
+        "soft_cpu_per_tap",
+        "dphi_soft",
+        "dphi_soft_se",
+        "dphi_soft_z",
+        "dstacked_soft",
+        "dstacked_soft_se",
+        "dVvar_soft",
+        "dVvar_soft_z",
+        "phi_inf",
+        "phi_inf_se",
+        "dphi_inf",
+        "dphi_inf_se",
+        "dphi_inf_z",
+    ]
+    for col in soft_cols:
+        table[col] = np.nan
+    if soft is None or soft.empty or table.empty:
+        return table
+    ok_hard, ok_soft = succeeded(hard), succeeded(soft)
+    for i, row in table.iterrows():
+        h = ok_hard[(ok_hard.setting == row.setting) & (ok_hard.cell == row.cell)]
+        same = (ok_soft.cell == row.cell) & (ok_soft.N == row.N) & ok_soft.seed.isin(h.seed)
+        s_cell = ok_soft[same]
+        acc = s_cell[s_cell.setting == SOFT_ACCURATE]
+        if len(acc):
+            ref = pour_cells(acc).iloc[0]
+            for col in ("pours", "phi_rigid_mean", "phi_rigid_se", "stacked_mean", "stacked_se"):
+                table.loc[i, f"soft_{col}"] = ref[col]
+            for col in ("V_var", "V_var_se", "cpu_per_tap"):
+                table.loc[i, f"soft_{col}"] = ref[col]
+            d = paired_difference(_by_seed(h, h.phi_rigid_mean), _by_seed(acc, acc.phi_rigid_mean))
+            table.loc[i, ["dphi_soft", "dphi_soft_se", "dphi_soft_z"]] = d["mean"], d["se"], d["z"]
+            d = paired_difference(_by_seed(h, stacked_gaps(h)), _by_seed(acc, stacked_gaps(acc)))
+            table.loc[i, ["dstacked_soft", "dstacked_soft_se"]] = d["mean"], d["se"]
+            dv = row.V_var - ref.V_var
+            table.loc[i, "dVvar_soft"] = dv
+            table.loc[i, "dVvar_soft_z"] = dv / np.hypot(row.V_var_se, ref.V_var_se)
+        try:
+            fit = pour_summary(s_cell, base, n_boot, rng_seed) if len(s_cell) else None
+        except ValueError:  # no stiffness sweep among the soft settings of this cell
+            fit = None
+        if fit is not None and len(fit):
+            phi_inf, phi_inf_se = float(fit.phi_inf.iloc[0]), float(fit.phi_inf_sem.iloc[0])
+            se = float(np.hypot(row.phi_rigid_se, phi_inf_se))
+            table.loc[i, ["phi_inf", "phi_inf_se"]] = phi_inf, phi_inf_se
+            table.loc[i, ["dphi_inf", "dphi_inf_se"]] = row.phi_rigid_mean - phi_inf, se
+            table.loc[i, "dphi_inf_z"] = (row.phi_rigid_mean - phi_inf) / se if se > 0 else np.nan
+    return table
+
+
+def hard_ablations(hard: pd.DataFrame, reference: str = HARD_PAPER) -> pd.DataFrame:
+    """Per (ablation setting, cell): the setting against `reference` (the paper's Box2D choices)
+    on the same pours - paired differences of phi_rigid and of stacked gaps with s.e. and z,
+    the difference of sigma_V^2 with s.e. in quadrature of the jackknife errors, both settings'
+    settling times and failed pours (a variant that never comes to rest fails its pours)."""
+    cells = pour_cells(hard)
+    ok = succeeded(hard)
+    rows = []
+    for r in cells[cells.setting != reference].itertuples(index=False):
+        ref = cells[(cells.setting == reference) & (cells.cell == r.cell)]
+        if ref.empty:
+            continue
+        ref = ref.iloc[0]
+        a = ok[(ok.setting == r.setting) & (ok.cell == r.cell)]
+        b = ok[(ok.setting == reference) & (ok.cell == r.cell)]
+        dphi = paired_difference(_by_seed(a, a.phi_rigid_mean), _by_seed(b, b.phi_rigid_mean))
+        dgap = paired_difference(_by_seed(a, stacked_gaps(a)), _by_seed(b, stacked_gaps(b)))
+        dv_se = float(np.hypot(r.V_var_se, ref.V_var_se))
+        rows.append(
+            {
+                "setting": r.setting,
+                "reference": reference,
+                **{k: getattr(r, k) for k in ("cell", "H", "mu", "N", "gamma")},
+                "pours": r.pours,
+                "paired_pours": dphi["n"],
+                "phi_rigid_mean": r.phi_rigid_mean,
+                "phi_rigid_se": r.phi_rigid_se,
+                "dphi": dphi["mean"],
+                "dphi_se": dphi["se"],
+                "dphi_z": dphi["z"],
+                "stacked_mean": r.stacked_mean,
+                "dstacked": dgap["mean"],
+                "dstacked_se": dgap["se"],
+                "dstacked_z": dgap["z"],
+                "V_var": r.V_var,
+                "dVvar": r.V_var - ref.V_var,
+                "dVvar_se": dv_se,
+                "dVvar_z": (r.V_var - ref.V_var) / dv_se if dv_se > 0 else np.nan,
+                "settle_time": r.settle_time,
+                "settle_time_reference": ref.settle_time,
+                "failed_pours": r.failed_pours,
+                "cpu_per_tap": r.cpu_per_tap,
+            }
+        )
+    return pd.DataFrame(rows)

@@ -22,7 +22,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from analysis import pour_stats
+from analysis import bowles_ashwin, pour_stats
 from analysis import studies as summaries
 from analysis.rigid_limit import stiffness_sweep
 from tapcolumn import config as cfg
@@ -68,7 +68,13 @@ def test_default_studies_expand_to_their_cells():
         "jitter_exploration": 3 * 2,
         "cost_vs_n": 8,
         "engine_speed": 3 * 6,
+        "hard_vs_soft": 8 + 6 * 4,  # the paper's Box2D in every cell, 6 ablations at 1.846
     }
+    hard = studies["hard_vs_soft"]
+    plans = {(c.setting, c.cell[:6]): c.pours.count for c in hard.cells}
+    assert plans["box2d", "H1.846"] == 100 and plans["box2d", "H1.28_"] == 40
+    assert {n for (s, _), n in plans.items() if s != "box2d"} == {40}
+    assert hard.cell("box2d", "H1.846_mu0.5_G3").pours.first_seed == 1001
     accurate = studies["paired_pours"].cell("E4e+08_dt0.05", "H1.28_mu1e-05_G10")
     assert accurate.preset["youngs_modulus"] == 4e8 and accurate.preset["dt_fraction"] == 0.05
     assert accurate.pours.adaptive and accurate.pours.target_sem == 0.002
@@ -340,6 +346,148 @@ def test_engine_comparison_is_the_difference_in_standard_errors():
     assert out.dphi_z == pytest.approx(0.0032 / 0.0005, rel=1e-9)
 
 
+# --- hard disks against soft contacts (hard_vs_soft), on synthetic pours ---------------------
+
+SOFT_SWEEP = {
+    "E1e+07_dt0.05": 1e7,
+    "E1e+08_dt0.05": 1e8,
+    "E4e+08_dt0.05": 4e8,
+    "E1.6e+09_dt0.05": 1.6e9,
+}
+FAST = {"youngs_modulus": 1e7, "dt_fraction": 0.05, "settle_ke": 1e-8}
+
+
+def synthetic_pours(setting: str, seeds, phi, gaps, v_rigid, **knobs) -> pd.DataFrame:
+    """One kept tap per pour (the hard_vs_soft protocol): M2 = 0, the pour mean its tap."""
+    n = len(seeds)
+    return pd.DataFrame(
+        {
+            "study": "s",
+            "setting": setting,
+            "cell": "H1.846_mu0.5_G3",
+            "H": 1.846,
+            "mu": 0.5,
+            "N": 24,
+            "gamma": 3.0,
+            "seed": list(seeds),
+            "failure": "",
+            "kept": 1,
+            "phi_mean": np.asarray(phi) + 0.004,
+            "phi_m2": 0.0,
+            "phi_rigid_mean": phi,
+            "phi_rigid_m2": 0.0,
+            "V_mean": np.asarray(v_rigid) - 0.1,
+            "V_m2": 0.0,
+            "V_rigid_mean": v_rigid,
+            "V_rigid_m2": 0.0,
+            "gap_code_last": gaps,
+            "cpu_per_tap": [0.25] * n,
+            "cpu_per_tap_kept": [0.25] * n,
+            "settle_time_kept": [5.0] * n,
+            "wall_seconds": 1.0,
+            **{k: [v] * n for k, v in (FAST | knobs).items()},
+        }
+    )
+
+
+def test_hard_vs_soft_differences_are_paired_over_the_same_pours():
+    """Box2D against LIGGGHTS accurate over the seeds both ran (soft seeds Box2D did not run
+    are left out): the paired mean difference and its s.e., stacked gaps counted as 's' in the
+    gap code, sigma_V^2 the variance over pours, and phi_inf the exact rigid limit of a sweep
+    linear in E^(-2/5); each ablation against the paper's setting on the same pours."""
+    rng = np.random.default_rng(3)
+    seeds = [1001, 1002, 1003, 1004]
+    hard_phi = np.array([0.60, 0.62, 0.61, 0.63])
+    gaps = ["zszz", "zzzz", "sszz", "zsxz"]  # 1, 0, 2, 1 stacked
+    v = np.array([30.0, 30.2, 29.9, 30.1])
+    hard = pd.concat(
+        [
+            synthetic_pours("box2d", seeds, hard_phi, gaps, v, engine="box2d"),
+            synthetic_pours(
+                "iter100", seeds[:3], hard_phi[:3] + [0.01, 0.0, 0.02], gaps[:3], v[:3]
+            ),
+        ],
+        ignore_index=True,
+    )
+    soft_seeds = [*seeds, 1005, 1006]  # the soft study ran more pours
+    noise = rng.normal(0, 0.01, len(soft_seeds))
+    soft = pd.concat(
+        [
+            synthetic_pours(
+                name,
+                soft_seeds,
+                0.65 + noise + 0.5 * e**-0.4,
+                ["zzzz"] * len(soft_seeds),
+                30.0 + noise,
+                youngs_modulus=e,
+            )
+            for name, e in SOFT_SWEEP.items()
+        ],
+        ignore_index=True,
+    )
+    table = summaries.hard_vs_soft(hard, soft, FAST, n_boot=50).set_index("setting")
+    paper = table.loc["box2d"]
+    accurate = 0.65 + noise[:4] + 0.5 * 4e8**-0.4
+    diff = hard_phi - accurate
+    assert paper.pours == 4 and paper.soft_pours == 4
+    assert paper.phi_rigid_mean == pytest.approx(hard_phi.mean(), abs=1e-12)
+    assert paper.phi_rigid_se == pytest.approx(hard_phi.std(ddof=1) / 2, rel=1e-9)
+    assert paper.phi_mean - paper.phi_rigid_mean == pytest.approx(0.004, abs=1e-12)
+    assert paper.dphi_soft == pytest.approx(diff.mean(), abs=1e-12)
+    assert paper.dphi_soft_se == pytest.approx(diff.std(ddof=1) / 2, rel=1e-9)
+    assert paper.dphi_soft_z == pytest.approx(paper.dphi_soft / paper.dphi_soft_se, rel=1e-12)
+    assert paper.stacked_mean == pytest.approx(1.0, abs=1e-12)
+    assert paper.dstacked_soft == pytest.approx(1.0, abs=1e-12)
+    assert paper.V_var == pytest.approx(v.var(ddof=1), rel=1e-9)
+    assert paper.soft_V_var == pytest.approx(noise[:4].var(ddof=1), rel=1e-9)
+    # the sweep is exactly linear in E^(-2/5): its limit is the pours' mean without the term
+    assert paper.phi_inf == pytest.approx(0.65 + noise[:4].mean(), abs=1e-9)
+    assert paper.dphi_inf == pytest.approx(hard_phi.mean() - paper.phi_inf, abs=1e-12)
+    assert paper.dphi_inf_se >= paper.phi_rigid_se
+    ablations = summaries.hard_ablations(hard).set_index("setting")
+    iter100 = ablations.loc["iter100"]
+    assert iter100.paired_pours == 3
+    assert iter100.dphi == pytest.approx(0.01, abs=1e-12)
+    assert iter100.dphi_se == pytest.approx(np.std([0.01, 0.0, 0.02], ddof=1) / 3**0.5, rel=1e-9)
+    assert iter100.dstacked == pytest.approx(0.0, abs=1e-12)
+    # no soft table: the hard numbers stand, the soft columns are empty
+    alone = summaries.hard_vs_soft(hard, None, FAST).set_index("setting").loc["box2d"]
+    assert alone.phi_rigid_mean == paper.phi_rigid_mean and np.isnan(alone.dphi_soft)
+
+
+def test_box2d_knob_is_merged_fingerprinted_and_engine_bound():
+    """A setting's box2d keys go over the base config's section (the rest its defaults) and
+    into the fingerprint of box2d cells; the deck engines' cells have none (fingerprints as
+    before); a box2d knob with another engine is one line naming it; a grid's pours override
+    the study's and a setting's override the grid's."""
+    base = cfg.load(REPO / "config.yaml")["box2d"]
+    study = raw_study(
+        settings={
+            "paper": {"engine": "box2d"},
+            "iter": {"engine": "box2d", "box2d": {"velocity_iterations": 100}},
+            "soft": {"youngs_modulus": 1e7, "pours": {"count": 2}},
+        },
+        cells=[
+            {"H": 1.846, "mu": 0.5, "gamma": 3.0, "pours": {"count": 5}},
+            {"H": 1.28, "mu": 0.5, "gamma": 3.0},
+        ],
+    )
+    cells = {(c.setting, c.cell): c for c in spec.validate(study)["s"].cells}
+    paper, it = cells["paper", "H1.846_mu0.5_G3"], cells["iter", "H1.846_mu0.5_G3"]
+    assert paper.box2d == base and it.box2d == base | {"velocity_iterations": 100}
+    assert paper.fingerprint() != it.fingerprint()
+    assert cells["soft", "H1.846_mu0.5_G3"].box2d == {}
+    assert paper.pours.count == 5 and cells["paper", "H1.28_mu0.5_G3"].pours.count == 3
+    assert cells["soft", "H1.846_mu0.5_G3"].pours.count == 2
+    bad = raw_study(settings={"x": {"engine": "liggghts", "box2d": {"dt": 0.001}}})
+    with pytest.raises(StudyError, match="knob 'box2d' needs engine box2d") as exc:
+        spec.validate(bad)
+    assert "\n" not in str(exc.value)
+    bad = raw_study(settings={"x": {"engine": "box2d", "box2d": {"iterations": 3}}})
+    with pytest.raises(StudyError, match="box2d"):
+        spec.validate(bad)
+
+
 # --- the runner seam, without an engine ------------------------------------------------------
 
 
@@ -544,6 +692,20 @@ def tiny_studies() -> dict:
             "cells": [{"mu": 0.5, "gamma": [1.0, 3.0]}],
             "pours": {"first_seed": 1, "count": 1},
         },
+        "hard_vs_soft": tiny_hard_vs_soft(),
+    }
+
+
+def tiny_hard_vs_soft() -> dict:
+    """The hard_vs_soft study at N = 8: the paper's Box2D and one ablation, 2 pours (seconds)."""
+    return {
+        "taps": 3,
+        "transient": 2,
+        "volume": "rigid",
+        "defaults": {"engine": "box2d", "N": 8, "disk_mass": 1.0},
+        "settings": {"box2d": {}, "reversed": {"box2d": {"body_order": "reversed"}}},
+        "cells": [{"H": 1.846, "mu": 0.5, "gamma": 3.0, "pours": {"count": 2}}],
+        "pours": {"first_seed": 1001, "count": 1},
     }
 
 
@@ -582,6 +744,71 @@ def test_every_study_target_runs_at_tiny_size(tmp_path):
     # a harder tap flies longer (flight time 2 Gamma / g) and takes more steps
     assert speed.loc[3.0, "steps_per_tap"] > speed.loc[1.0, "steps_per_tap"]
     assert (speed.taps == 2).all()
+    hard = pd.read_csv(out / "hard_vs_soft" / "hard_vs_soft.csv").set_index("setting")
+    loose, dense = (8 * math.pi / 4 / bowles_ashwin.exact_volume(8, k, 1.846) for k in (7, 0))
+    assert hard.loc["box2d"].pours == 2
+    assert loose - 1e-9 <= hard.loc["box2d"].phi_rigid_mean <= dense + 1e-9
+
+
+@pytest.mark.workflow
+@pytest.mark.engine
+def test_hard_vs_soft_target_reads_the_soft_runs_it_finds(tmp_path):
+    """The hard_vs_soft target at tiny size runs Box2D only (no soft pour) and compares with
+    the paired_pours runs table it finds in results/studies/ (the same cell, N and seeds),
+    naming it in its markdown; its tables hold the paired differences, and store copies them."""
+    config = tmp_path / "studies_tiny.yaml"
+    config.write_text(yaml.safe_dump({"studies": {"hard_vs_soft": tiny_hard_vs_soft()}}))
+    soft_dir = tmp_path / "results" / "studies" / "paired_pours"
+    soft_dir.mkdir(parents=True)
+    soft = pd.concat(
+        [
+            synthetic_pours(name, [1001, 1002], [0.70, 0.72], ["zzzzzzz"] * 2, [11.0, 11.1]).assign(
+                N=8, youngs_modulus=e
+            )
+            for name, e in SOFT_SWEEP.items()
+        ],
+        ignore_index=True,
+    )
+    soft.reindex(columns=cache.COLUMNS).to_csv(soft_dir / "runs.csv", index=False)
+    snakemake(tmp_path, config=config, target="hard_vs_soft")
+    out = tmp_path / "results" / "studies" / "hard_vs_soft"
+    assert not (soft_dir / "cells").exists()  # no soft run was triggered
+    runs = cache.read_table(out / "runs.csv")
+    assert sorted(runs.setting) == ["box2d", "box2d", "reversed", "reversed"]
+    assert (runs.failure.fillna("") == "").all() and runs.N.eq(8).all()
+    table = pd.read_csv(out / "hard_vs_soft.csv").set_index("setting")
+    paper = table.loc["box2d"]
+    assert paper.pours == 2 and paper.soft_pours == 2
+    hard = runs[runs.setting == "box2d"].sort_values("seed").phi_rigid_mean.to_numpy()
+    assert paper.dphi_soft == pytest.approx((hard - [0.70, 0.72]).mean(), abs=1e-12)
+    # a settled column's gaps lie between the zigzag one and 1 (stacked): phi between the
+    # model's all-stacked and all-zigzag columns of N = 8
+    loose, dense = (8 * math.pi / 4 / bowles_ashwin.exact_volume(8, k, 1.846) for k in (7, 0))
+    assert loose - 1e-9 <= paper.phi_rigid_mean <= dense + 1e-9 and paper.cpu_per_tap > 0
+    assert "results/studies/paired_pours/runs.csv" in (out / "hard_vs_soft.md").read_text()
+    ablations = pd.read_csv(out / "hard_vs_soft_ablations.csv")
+    assert ablations.setting.tolist() == ["reversed"] and ablations.paired_pours.tolist() == [2]
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "tapcolumn.studies",
+            "store",
+            "hard_vs_soft",
+            "--results",
+            str(tmp_path / "results" / "studies"),
+            "--data",
+            str(tmp_path / "data"),
+        ],
+        check=True,
+        cwd=REPO,
+    )
+    assert sorted(p.name for p in (tmp_path / "data").iterdir()) == [
+        "hard_vs_soft.csv",
+        "hard_vs_soft.md",
+        "hard_vs_soft_ablations.csv",
+        "hard_vs_soft_runs.csv",
+    ]
 
 
 @pytest.mark.slurm

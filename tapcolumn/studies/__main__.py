@@ -41,6 +41,11 @@ def _summarise(args: argparse.Namespace) -> int:
     if args.target == "cross_engine":
         walls = cache.read_table(args.walls_runs) if args.walls_runs else None
         summarise.cross_engine(runs, record, args.out, walls)
+    elif args.target == "hard_vs_soft":
+        path = args.soft_runs or summarise.soft_runs_path()
+        soft = cache.read_table(path) if path else None
+        summarise.hard_vs_soft(runs, record, args.out, soft, str(path or ""))
+        print(f"hard_vs_soft: soft runs from {path or 'nowhere (none found)'}", file=sys.stderr)
     else:
         summarise.SUMMARIES[args.target](runs, record, args.out)
     return 0
@@ -98,6 +103,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--record", type=Path, required=True, help="the study's study.json")
     p.add_argument("--runs", type=Path, required=True)
     p.add_argument("--walls-runs", type=Path, help="cross_engine: the ablation's runs")
+    p.add_argument(
+        "--soft-runs",
+        type=Path,
+        help="hard_vs_soft: paired_pours' runs table (default: results/studies/paired_pours/"
+        "runs.csv if present, else data/studies/paired_pours_runs.csv)",
+    )
     p.add_argument("--out", type=Path, required=True)
     p.set_defaults(func=_summarise)
     p = sub.add_parser("store", help="copy a finished study's tables to data/studies/")

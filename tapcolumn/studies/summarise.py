@@ -16,6 +16,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from analysis import studies as stats
@@ -46,6 +47,7 @@ OUTPUTS = {
     "jitter_exploration": ["jitter_exploration.csv", "jitter_exploration.md"],
     "cost_vs_n": ["cost_vs_n.csv", "cost_vs_n.md"],
     "engine_speed": ["engine_speed.csv", "engine_speed.md"],
+    "hard_vs_soft": ["hard_vs_soft.csv", "hard_vs_soft_ablations.csv", "hard_vs_soft.md"],
 }
 # the studies whose runs each target summarises (cross_engine: the check and its ablation)
 STUDIES = {name: [name] for name in OUTPUTS}
@@ -65,7 +67,17 @@ STORED = {
         "runs.csv": "cross_engine_runs.csv",
     },
     "jitter_exploration": {"jitter_exploration.csv": None},
+    "hard_vs_soft": {
+        "hard_vs_soft.csv": None,
+        "hard_vs_soft_ablations.csv": None,
+        "hard_vs_soft.md": None,
+        "runs.csv": "hard_vs_soft_runs.csv",
+    },
 }
+# hard_vs_soft compares with paired_pours' runs without depending on them (the soft runs take
+# hours): its own results if there, else the stored table
+SOFT_STUDY = "paired_pours"
+SOFT_RUNS = (Path(STUDIES_DIR) / SOFT_STUDY / "runs.csv", DATA_DIR / "paired_pours_runs.csv")
 
 
 def _md(table: pd.DataFrame, floatfmt: str = ".4g") -> str:
@@ -241,6 +253,86 @@ def engine_speed(runs: pd.DataFrame, record: Mapping[str, Any], out: Path) -> No
     (out / "engine_speed.md").write_text("\n".join(lines) + "\n")
 
 
+def soft_runs_path(candidates: tuple[Path, ...] = SOFT_RUNS) -> Path | None:
+    """The first soft runs table that exists (relative paths: from the working directory)."""
+    return next((p for p in candidates if Path(p).is_file()), None)
+
+
+def _pm(mean: float, se: float, digits: int = 4) -> str:
+    if not np.isfinite(mean):
+        return "-"
+    return f"{mean:.{digits}f} ± {se:.{digits}f}" if np.isfinite(se) else f"{mean:.{digits}f}"
+
+
+def hard_vs_soft(
+    runs: pd.DataFrame,
+    record: Mapping[str, Any],
+    out: Path,
+    soft: pd.DataFrame | None = None,
+    soft_source: str = "",
+) -> None:
+    """Box2D (the paper's method) per cell against paired_pours' LIGGGHTS accurate and rigid
+    limit on the same pours, and each Box2D ablation against the paper's choices."""
+    table = stats.hard_vs_soft(runs, soft, record["base_preset"])
+    table["soft_runs"] = soft_source
+    ablations = stats.hard_ablations(runs)
+    table.to_csv(out / "hard_vs_soft.csv", index=False)
+    ablations.to_csv(out / "hard_vs_soft_ablations.csv", index=False)
+    cell = _first_cell(record)
+    kept = cell["taps"] - cell["transient"]
+    source = (
+        f"the soft runs are {soft_source} (study {SOFT_STUDY}, setting {stats.SOFT_ACCURATE} "
+        "for LIGGGHTS accurate, its stiffness sweep for phi_inf), restricted to the seeds "
+        "Box2D ran"
+        if soft is not None
+        else f"no soft runs table found ({', '.join(map(str, SOFT_RUNS))}): soft columns empty"
+    )
+    lines = [
+        "# Hard disks (Box2D, the paper's method) against soft contacts",
+        "",
+        f"A fresh pour, {cell['transient']} transient taps and {kept} kept per pour; phi of "
+        "the rigid volume (soft overlaps removed); stacked gaps per column of the last tap; "
+        "sigma_V^2 of V_rigid over the pours (jackknife s.e.); differences hard - soft over "
+        f"the same pours (paired s.e.). {source}. Total "
+        f"{runs.wall_seconds.sum():.0f} s of engine runs (wall).",
+        "",
+        "| setting | H | μ | Γ | pours | φ_rigid box2d | φ_rigid LIGGGHTS acc. | Δφ (z) "
+        "| φ_inf | Δφ_inf (z) | stacked box2d | stacked LIGGGHTS | σ_V² box2d | σ_V² LIGGGHTS "
+        "| CPU s/tap box2d / LIGGGHTS |",
+        "|---|---:|---:|---:|---:|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in table[table.setting == stats.HARD_PAPER].itertuples():
+        lines.append(
+            f"| {r.setting} | {r.H:g} | {r.mu:g} | {r.gamma:g} | {r.pours}/{r.soft_pours:.0f} "
+            f"| {_pm(r.phi_rigid_mean, r.phi_rigid_se)} "
+            f"| {_pm(r.soft_phi_rigid_mean, r.soft_phi_rigid_se)} "
+            f"| {_pm(r.dphi_soft, r.dphi_soft_se)} ({r.dphi_soft_z:+.2f}) "
+            f"| {_pm(r.phi_inf, r.phi_inf_se)} | {_pm(r.dphi_inf, r.dphi_inf_se)} "
+            f"({r.dphi_inf_z:+.2f}) | {_pm(r.stacked_mean, r.stacked_se, 2)} "
+            f"| {_pm(r.soft_stacked_mean, r.soft_stacked_se, 2)} "
+            f"| {_pm(r.V_var, r.V_var_se)} | {_pm(r.soft_V_var, r.soft_V_var_se)} "
+            f"| {r.cpu_per_tap:.3g} / {r.soft_cpu_per_tap:.3g} |"
+        )
+    lines += [
+        "",
+        f"## Box2D choices, one at a time, against the paper's ({stats.HARD_PAPER})",
+        "",
+        "| setting | H | μ | Γ | pours (paired) | φ_rigid | Δφ (z) | Δ stacked (z) "
+        "| Δσ_V² (z) | settle time (paper's) | failed pours | CPU s/tap |",
+        "|---|---:|---:|---:|---:|---|---|---|---|---|---:|---:|",
+    ]
+    for r in ablations.itertuples():
+        lines.append(
+            f"| {r.setting} | {r.H:g} | {r.mu:g} | {r.gamma:g} | {r.pours} ({r.paired_pours}) "
+            f"| {_pm(r.phi_rigid_mean, r.phi_rigid_se)} | {_pm(r.dphi, r.dphi_se)} "
+            f"({r.dphi_z:+.2f}) | {_pm(r.dstacked, r.dstacked_se, 2)} ({r.dstacked_z:+.2f}) "
+            f"| {_pm(r.dVvar, r.dVvar_se)} ({r.dVvar_z:+.2f}) "
+            f"| {r.settle_time:.3g} ({r.settle_time_reference:.3g}) | {r.failed_pours} "
+            f"| {r.cpu_per_tap:.3g} |"
+        )
+    (out / "hard_vs_soft.md").write_text("\n".join(lines) + "\n")
+
+
 SUMMARIES = {
     "accuracy_cost": accuracy_cost,
     "paired_pours": paired_pours,
@@ -248,6 +340,7 @@ SUMMARIES = {
     "jitter_exploration": jitter_exploration,
     "cost_vs_n": cost_vs_n,
     "engine_speed": engine_speed,
+    "hard_vs_soft": hard_vs_soft,
 }
 
 

@@ -1,6 +1,6 @@
 # The long studies (config/studies.yaml, schema workflow/schemas/studies.schema.yaml) as targets:
 #   snakemake accuracy_cost | paired_pours | cross_engine | jitter_exploration | cost_vs_n
-#             | engine_speed | studies   [--profile workflow/profiles/slurm]
+#             | engine_speed | hard_vs_soft | studies   [--profile workflow/profiles/slurm]
 # One job per (study, setting, cell) runs its pours through the workflow's runner and caches one
 # row per pour (results/studies/<study>/cache/), so a stopped study resumes where it stopped;
 # an adaptive plan runs its rounds inside that job (tapcolumn/studies/cell.py says why).
@@ -102,6 +102,9 @@ rule study_runs:
 
 
 # One target per study summary, named as the study (cross_engine also reads its ablation).
+# hard_vs_soft also reads paired_pours' runs table, but not as an input: the soft pours take
+# hours, so its summary takes whichever table exists (tapcolumn.studies.summarise.SOFT_RUNS)
+# and says which; rerun it (snakemake -R hard_vs_soft) once paired_pours has more pours.
 for _target, _names in tc_summaries.STUDIES.items():
 
     rule:
