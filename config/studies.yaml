@@ -166,18 +166,28 @@ studies:
         box2d: {velocity_iterations: 100, position_iterations: 100}
         only: {H: [1.846]}
         pours: {count: 40}
+      iter400:
+        box2d: {velocity_iterations: 400, position_iterations: 400}
+        only: {H: [1.846]}
+        pours: {count: 20}
+      dt0.00103:
+        box2d: {dt: 0.00103}
+        only: {H: [1.846]}
+        pours: {count: 40}
+      # ten times smaller: up to 90 s a pour when it does not come to rest
       dt0.00031:
         box2d: {dt: 0.00031}
         only: {H: [1.846]}
-        pours: {count: 40}
+        pours: {count: 10}
       threshold0.01:
         box2d: {restitution_threshold: 0.01}
         only: {H: [1.846]}
         pours: {count: 40}
+      # without warm starting a pour may never come to rest: few pours
       no_warm_start:
         box2d: {warm_starting: false}
         only: {H: [1.846]}
-        pours: {count: 40}
+        pours: {count: 10}
       reversed:
         box2d: {body_order: reversed}
         only: {H: [1.846]}
@@ -186,8 +196,8 @@ studies:
         box2d: {sleeping: true}
         only: {H: [1.846]}
         pours: {count: 40}
-      # comoving: {tap: comoving, only: {H: [1.846]}, pours: {count: 40}}  # the co-moving
-      #   launch (container and grains given v0 together), once `tap: comoving` is in
+      # the co-moving launch: container and grains given v0 together (no launch impact)
+      comoving: {tap: comoving, only: {H: [1.846]}, pours: {count: 40}}
     cells:
       - {H: 1.846, mu: [0.5, 1.0e-5], gamma: [3.0, 10.0], pours: {count: 100}}
       - {H: 1.28, mu: [0.5, 1.0e-5], gamma: [3.0, 10.0]}
