@@ -23,6 +23,8 @@ FIGURES = (
     "fig6_fluctuations",
     "flat_measure",
     "tap_movie",
+    "phi_trace",
+    "cost_per_gamma",
 )
 
 

@@ -88,6 +88,11 @@ FIGURES = [
 ]
 if STUDY["steady"]["widths"]:
     FIGURES += ["fig5_histograms", "flat_measure"]
+# the traces behind the step means, and the engine's cost per tap (figures.smk, TRACE_FIGURES);
+# stored tables without timings.parquet (from_tables) give no cost figure
+FIGURES += ["phi_trace"]
+if not FROM_TABLES or tc_layout.table(ROOT, "timings").exists():
+    FIGURES += ["cost_per_gamma"]
 # tables a figure writes beside its png and pdf (analysis.figures)
 FIGURE_TABLES = {"fig5_histograms": [".csv"], "flat_measure": [".csv"]}
 

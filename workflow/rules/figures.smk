@@ -124,3 +124,47 @@ if not FROM_TABLES:
             "{params.tapcolumn} figure tap_movie --taps {input.taps} --out {params.stem}"
             " --option movie={input.dump} --option log={input.engine_log}"
             " --option strip={output.strip} 2> {log}"
+
+
+# The progress figures read their tables' files themselves, and only the columns they draw
+# (analysis.figures.phi_trace / cost_per_gamma): no `--taps`, which would load every column.
+TRACE_FIGURES = {
+    "phi_trace": {
+        "inputs": {"taps": TABLES["taps"], "steps": TABLES["steps"]},
+        "args": "--steps {input.steps} --option taps_table={input.taps}"
+        f" --option taps_averaged={STUDY['protocol']['taps_averaged']}",
+    },
+    "cost_per_gamma": {
+        "inputs": {"taps": TABLES["taps"], "timings": TABLES["timings"]},
+        "args": "--option taps_table={input.taps} --option timings={input.timings}",
+    },
+}
+
+for _figure in [f for f in TRACE_FIGURES if f in FIGURES]:
+
+    rule:
+        name:
+            f"trace_figure_{_figure}"
+        input:
+            **TRACE_FIGURES[_figure]["inputs"],
+        output:
+            png=report(
+                f"{RESULTS}/figures/{_figure}.png",
+                caption=f"../report/{_figure}.rst",
+                category="Figures",
+                subcategory="Progress",
+            ),
+            pdf=f"{RESULTS}/figures/{_figure}.pdf",
+        log:
+            f"{RESULTS}/logs/figures/{_figure}.log",
+        resources:
+            mem_mb=TABLE_MEM_MB,
+            runtime=30,
+        params:
+            tapcolumn=TAPCOLUMN,
+            figure=_figure,
+            stem=lambda wc, output: output.png.removesuffix(".png"),
+        shell:
+            "{params.tapcolumn} figure {params.figure} --out {params.stem} "
+            + TRACE_FIGURES[_figure]["args"]
+            + " 2> {log}"
