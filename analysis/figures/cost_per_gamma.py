@@ -20,7 +20,7 @@ matplotlib.use("Agg")  # files only; never needs a display
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
-from matplotlib.ticker import FuncFormatter, NullFormatter  # noqa: E402
+from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter  # noqa: E402
 
 from analysis.figures.style import GAMMA_LABEL, save  # noqa: E402
 
@@ -93,6 +93,7 @@ def cost_figure(costs: pd.DataFrame) -> plt.Figure:
         )
     if (costs["gamma_nominal"] > 0).all():  # the ramp's Gamma steps are even in log Gamma
         ax.set_xscale("log")
+        ax.xaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
         ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
         ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_xlabel(GAMMA_LABEL)

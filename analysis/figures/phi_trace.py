@@ -21,6 +21,7 @@ matplotlib.use("Agg")  # files only; never needs a display
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.collections import LineCollection, PolyCollection  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from analysis.figures.style import save, width_panels  # noqa: E402
 from analysis.steps import STEP_KEYS, last_taps  # noqa: E402
@@ -139,6 +140,7 @@ def trace_figure(
                 )
             )
         ax.set_title(scene, fontsize=9)
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_xlabel("tap")
         ax.set_ylabel(r"$\phi$")
         ax.legend(fontsize=7, loc="lower right")

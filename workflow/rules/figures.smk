@@ -129,16 +129,28 @@ if not FROM_TABLES:
 # The progress figures read their tables' files themselves, and only the columns they draw
 # (analysis.figures.phi_trace / cost_per_gamma): no `--taps`, which would load every column.
 TRACE_FIGURES = {
-    "phi_trace": {
-        "inputs": {"taps": TABLES["taps"], "steps": TABLES["steps"]},
-        "args": "--steps {input.steps} --option taps_table={input.taps}"
-        f" --option taps_averaged={STUDY['protocol']['taps_averaged']}",
-    },
-    "cost_per_gamma": {
-        "inputs": {"taps": TABLES["taps"], "timings": TABLES["timings"]},
-        "args": "--option taps_table={input.taps} --option timings={input.timings}",
-    },
+    "phi_trace": {"taps": TABLES["taps"], "steps": TABLES["steps"]},
+    "cost_per_gamma": {"taps": TABLES["taps"], "timings": TABLES["timings"]},
 }
+
+
+def trace_figure_args(figure):
+    """The command-line tables and options of a progress figure, from its inputs.
+
+    A function made per figure: a rule's shell text is formatted when its job runs, when the
+    loop below has long moved on to the last figure.
+    """
+
+    def args(wildcards, input):
+        if figure == "phi_trace":
+            return (
+                f"--steps {input.steps} --option taps_table={input.taps}"
+                f" --option taps_averaged={STUDY['protocol']['taps_averaged']}"
+            )
+        return f"--option taps_table={input.taps} --option timings={input.timings}"
+
+    return args
+
 
 for _figure in [f for f in TRACE_FIGURES if f in FIGURES]:
 
@@ -146,7 +158,7 @@ for _figure in [f for f in TRACE_FIGURES if f in FIGURES]:
         name:
             f"trace_figure_{_figure}"
         input:
-            **TRACE_FIGURES[_figure]["inputs"],
+            **TRACE_FIGURES[_figure],
         output:
             png=report(
                 f"{RESULTS}/figures/{_figure}.png",
@@ -163,8 +175,8 @@ for _figure in [f for f in TRACE_FIGURES if f in FIGURES]:
         params:
             tapcolumn=TAPCOLUMN,
             figure=_figure,
+            args=trace_figure_args(_figure),
             stem=lambda wc, output: output.png.removesuffix(".png"),
         shell:
-            "{params.tapcolumn} figure {params.figure} --out {params.stem} "
-            + TRACE_FIGURES[_figure]["args"]
-            + " 2> {log}"
+            "{params.tapcolumn} figure {params.figure} --out {params.stem} {params.args}"
+            " 2> {log}"
