@@ -514,6 +514,7 @@ def run_snakemake(
     workdir: Path,
     args: Sequence[str],
     timeout: float = 600.0,
+    path_first: Sequence[Path] = (),
 ) -> subprocess.CompletedProcess:
     """Run snakemake (this interpreter's) in ``workdir`` with ``args``; against
     ``cluster``'s environment if given, else the plain environment. Output is captured
@@ -522,9 +523,11 @@ def run_snakemake(
     This interpreter's bin directory goes on PATH (after the cluster's client wrappers), so
     the console scripts installed with it (``tapcolumn``) resolve in snakemake's shell
     commands, locally and inside SLURM jobs, which inherit this environment (the plugin
-    submits with ``sbatch --export=ALL``)."""
+    submits with ``sbatch --export=ALL``). ``path_first`` goes before all of it."""
     env = dict(cluster.env) if cluster is not None else dict(os.environ)
     env["PATH"] = _with_interpreter_bin(env.get("PATH", ""), cluster)
+    # e.g. a test's engine wrapper: found before the real engine, in the jobs too
+    env["PATH"] = os.pathsep.join([*(str(p) for p in path_first), env["PATH"]])
     cmd = [sys.executable, "-m", "snakemake", *args]
     # own session, so a timeout can kill snakemake together with its sbatch/srun children
     proc = subprocess.Popen(

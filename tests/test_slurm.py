@@ -2,8 +2,10 @@
 
 Workflows run through ``--executor slurm`` with the project's SLURM profile
 (workflow/profiles/slurm) against the harness in tests/slurm_cluster.py: first a tiny
-Snakefile (the plumbing), then the project workflow on config/smoke.yaml (engine segments,
-parse jobs and tables as SLURM jobs), each compared with a local run of the same workflow.
+Snakefile (the plumbing), then the project workflow on config/smoke.yaml (engine segments
+and tables as SLURM jobs), each compared with a local run of the same workflow; last, a segment
+whose engine crashes on its first attempt only, retried by the profile with attempt-scaled
+resources, giving the rows of a run without the fault.
 """
 
 from __future__ import annotations
@@ -268,3 +270,113 @@ def test_project_workflow_runs_through_slurm(slurm_cluster: SlurmCluster, tmp_pa
     assert errors == lines[-1:], lines  # one error line, the last (progress lines may precede)
     assert errors[0].startswith("tapcolumn segment: error:") and "not settled" in errors[0]
     assert not (failing / FAILING_SEGMENT / "taps.parquet").exists()
+
+
+# --- a segment that fails once and is retried -------------------------------------------------
+
+RETRIED = ("H1.846_N24_mu0.5", "ramp", 0, 1)  # the ramp's second segment: it starts from seg0
+RETRIED_SEGMENT = "results/smoke/chains/{}/{}/i{}/seg{}".format(*RETRIED)
+
+
+def crash_once_engine(bindir: Path, marker: Path) -> Path:
+    """A `liggghts` first on PATH that, in RETRIED_SEGMENT's scratch directory and only while
+    ``marker`` does not exist, creates it, runs the real engine and crashes it (SIGSEGV) after
+    its first tap, as a node fault would; every other call is the real engine, unchanged."""
+    real = shutil.which("liggghts")
+    assert real, "LIGGGHTS missing: make engine"
+    bindir.mkdir()
+    wrapper = bindir / "liggghts"
+    wrapper.write_text(
+        "#!/bin/sh\n"
+        f'case "$PWD" in */{RETRIED_SEGMENT}/*)\n'
+        # mkdir is atomic: exactly one call, the first attempt, takes the crashing branch
+        f'  if mkdir "{marker}" 2>/dev/null; then\n'
+        f'    "{real}" "$@" &\n'
+        "    pid=$!\n"
+        "    until grep -q '^TAPCOLUMN_TAP' log.liggghts 2>/dev/null ||"
+        " ! kill -0 $pid 2>/dev/null\n"
+        "    do sleep 0.05; done\n"
+        "    kill -SEGV $pid\n"
+        "    wait $pid\n"
+        "    exit $?\n"
+        "  fi;;\n"
+        "esac\n"
+        f'exec "{real}" "$@"\n'
+    )
+    wrapper.chmod(0o755)
+    return bindir
+
+
+def physics_rows(path: Path) -> pd.DataFrame:
+    """A segment's rows without the engine-time column (the only one that varies run to run)."""
+    return pd.read_parquet(path).drop(columns=["cpu_seconds"])
+
+
+@pytest.mark.slurm
+@pytest.mark.workflow
+def test_segment_failing_once_is_retried_with_twice_the_time_and_gives_the_same_rows(
+    slurm_cluster: SlurmCluster, tmp_path: Path
+) -> None:
+    if shutil.which("liggghts") is None:
+        pytest.fail("liggghts not on PATH: install it with `make engine`", pytrace=False)
+    retried, local = tmp_path / "retried", tmp_path / "local"
+    for d in (retried, local):
+        d.mkdir()
+    marker = tmp_path / "crashed-once"
+    bindir = crash_once_engine(tmp_path / "crash-once-bin", marker)
+    target = f"{RETRIED_SEGMENT}/taps.parquet"
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        on_slurm = pool.submit(
+            run_snakemake,
+            slurm_cluster,
+            retried,
+            ["--profile", str(SLURM_PROFILE), *SLURM_TEST_ARGS, *project(retried), target],
+            timeout=RUN_TIMEOUT,
+            path_first=[bindir],
+        )
+        reference = pool.submit(snakemake_local, local, *project(local), target)
+        res, res_local = on_slurm.result(), reference.result()
+    assert res.returncode == 0, res.stdout[-6000:] + slurm_cluster.log_tails()
+    assert res_local.returncode == 0, res_local.stdout[-6000:]
+    assert marker.is_dir()  # the fault did fire
+
+    # SLURM: the segment's first job FAILED, its resubmission COMPLETED, asking for
+    # attempt x the predicted runtime; its predecessor ran once
+    jobs = sorted(slurm_cluster.jobs(workdir=retried), key=lambda j: int(j["JobId"]))
+    comment = "rule_simulate_segment_wildcards_{}_{}_{}_{}".format(*RETRIED)
+    seg = [j for j in jobs if j["Comment"] == comment]
+    assert [j["JobState"] for j in seg] == ["FAILED", "COMPLETED"], jobs
+    assert seg[0]["ExitCode"] != "0:0", seg
+    before = [j for j in jobs if j["Comment"] == comment[: -len("1")] + "0"]
+    assert [j["JobState"] for j in before] == ["COMPLETED"], jobs
+    costs = SegmentCosts(cfg.load(SMOKE))
+    asked = [costs.runtime_minutes(*RETRIED[:2], RETRIED[3], attempt) for attempt in (1, 2)]
+    assert [slurm_minutes(j["TimeLimit"]) for j in seg] == asked == [asked[0], 2 * asked[0]]
+
+    # Snakemake's log: the segment's job submitted, failed, "Trying to restart job <id>.", and
+    # submitted again asking for attempt 2's resources (twice the runtime, +50 % memory)
+    out = res.stdout
+    wildcards = "wildcards: scene={}, kind={}, instance={}, segment={}".format(*RETRIED)
+    blocks = [
+        m
+        for m in re.finditer(r"^rule simulate_segment:\n((?:    .*\n)+)", out, re.M)
+        if wildcards in m.group(1)
+    ]
+    assert len(blocks) == 2, out[-6000:]  # one submission per attempt
+    ids = {re.search(r"jobid: (\d+)", b.group(1)).group(1) for b in blocks}
+    assert len(ids) == 1, ids  # the same job, attempted twice
+    restart = out.find(f"Trying to restart job {ids.pop()}.")
+    failed_at = out.find(f"SLURM-job '{seg[0]['JobId']}' failed")
+    assert blocks[0].end() < failed_at < restart < blocks[1].start(), out[-6000:]
+    mems = [costs.mem_mb(*RETRIED[:2], RETRIED[3], attempt) for attempt in (1, 2)]
+    for block, minutes, mem in zip(blocks, asked, mems, strict=True):
+        resources = re.search(r"resources: (.*)", block.group(1)).group(1).split(", ")
+        assert {f"runtime={minutes}", f"mem_mb={mem}"} <= set(resources), resources
+    log = sorted((retried / ".snakemake" / "log").glob("*.snakemake.log"))
+    assert "Trying to restart job" in log[-1].read_text()
+
+    # determinism: the retried segment's rows are those of the run without the fault
+    pd.testing.assert_frame_equal(
+        physics_rows(retried / target), physics_rows(local / target), check_exact=True
+    )
+    assert len(pd.read_parquet(retried / target)) == costs.n_taps(*RETRIED[:2], RETRIED[3])
