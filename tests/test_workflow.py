@@ -206,7 +206,8 @@ def test_editing_a_scene_reruns_only_that_scenes_segments(smoke_run, tmp_path):
 def test_figures_from_stored_tables_start_no_engine(smoke_run, tmp_path):
     stored = tmp_path / "stored"
     (stored / RESULTS).mkdir(parents=True)
-    for name in ("taps.parquet", "steps.parquet"):
+    # timings too: the figure cost_per_gamma is drawn from it (without it, it is left out)
+    for name in ("taps.parquet", "steps.parquet", "timings.parquet"):
         shutil.copy2(smoke_run / RESULTS / name, stored / RESULTS / name)
     trap = tmp_path / "trap"
     trap.mkdir()

@@ -132,25 +132,14 @@ TRACE_FIGURES = {
     "phi_trace": {"taps": TABLES["taps"], "steps": TABLES["steps"]},
     "cost_per_gamma": {"taps": TABLES["taps"], "timings": TABLES["timings"]},
 }
-
-
-def trace_figure_args(figure):
-    """The command-line tables and options of a progress figure, from its inputs.
-
-    A function made per figure: a rule's shell text is formatted when its job runs, when the
-    loop below has long moved on to the last figure.
-    """
-
-    def args(wildcards, input):
-        if figure == "phi_trace":
-            return (
-                f"--steps {input.steps} --option taps_table={input.taps}"
-                f" --option taps_averaged={STUDY['protocol']['taps_averaged']}"
-            )
-        return f"--option taps_table={input.taps} --option timings={input.timings}"
-
-    return args
-
+# their command-line tables and options, as text fixed here: a rule's shell text is formatted
+# when its job runs, by when the loop below has moved on to the last figure
+TRACE_FIGURE_ARGS = {
+    "phi_trace": f"--steps {TABLES['steps']} --option taps_table={TABLES['taps']}"
+    f" --option taps_averaged={STUDY['protocol']['taps_averaged']}",
+    "cost_per_gamma": f"--option taps_table={TABLES['taps']}"
+    f" --option timings={TABLES['timings']}",
+}
 
 for _figure in [f for f in TRACE_FIGURES if f in FIGURES]:
 
@@ -175,7 +164,7 @@ for _figure in [f for f in TRACE_FIGURES if f in FIGURES]:
         params:
             tapcolumn=TAPCOLUMN,
             figure=_figure,
-            args=trace_figure_args(_figure),
+            args=TRACE_FIGURE_ARGS[_figure],
             stem=lambda wc, output: output.png.removesuffix(".png"),
         shell:
             "{params.tapcolumn} figure {params.figure} --out {params.stem} {params.args}"
