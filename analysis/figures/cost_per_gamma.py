@@ -22,6 +22,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter  # noqa: E402
 
+from analysis.figures import phi_trace  # noqa: E402
 from analysis.figures.style import GAMMA_LABEL, save  # noqa: E402
 
 TAP_KEYS = ["scene", "kind", "instance", "tap"]
@@ -37,9 +38,7 @@ def read_columns(path: Path, columns: Sequence[str]) -> pd.DataFrame:
     path = Path(path)
     if not path.exists():
         raise ValueError(f"{path}: no such table")
-    table = pd.read_parquet(path, columns=list(columns))
-    text = [c for c in table.columns if table[c].dtype == object]
-    return table.astype(dict.fromkeys(text, "category"))
+    return phi_trace.read_columns(path, columns)  # the one reader of the progress figures
 
 
 def cost_table(timings: pd.DataFrame, taps: pd.DataFrame) -> pd.DataFrame:

@@ -20,6 +20,8 @@ matplotlib.use("Agg")  # files only; never needs a display
 
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
+import pyarrow as pa  # noqa: E402
+import pyarrow.dataset as ds  # noqa: E402
 from matplotlib.collections import LineCollection, PolyCollection  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
@@ -47,9 +49,15 @@ def read_columns(
     path = Path(path)
     if not path.exists():
         raise ValueError(f"{path}: no such table")
-    table = pd.read_parquet(path, columns=list(columns), filters=filters)
-    text = [c for c in table.columns if table[c].dtype == object]
-    return table.astype(dict.fromkeys(text, "category"))
+    # read as dictionaries, never as one Python string per row (GBs at the paper's 7.6 M taps)
+    text = [f.name for f in ds.dataset(path, partitioning="hive").schema if _is_text(f.type)]
+    return pd.read_parquet(
+        path, columns=list(columns), filters=filters, read_dictionary=text
+    ).astype(dict.fromkeys(set(text) & set(columns), "category"))
+
+
+def _is_text(kind: pa.DataType) -> bool:
+    return pa.types.is_string(kind) or pa.types.is_large_string(kind)
 
 
 def _kind_order(kind: str) -> tuple[int, float]:
