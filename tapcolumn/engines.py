@@ -22,7 +22,8 @@ knowing which engine ran.
   killed launcher would leave its child running).
 * box2d: the paper's hard-disk method, Box2D 2.3.10 from the PyPI wheel `Box2D` pinned in
   requirements.txt (a manylinux wheel: no C++ build step). It has no deck and no executable: it
-  runs in this process (`module`, tapcolumn.box2d_engine.run_chain), from the same DeckPhysics.
+  runs in this process (`module`, tapcolumn.box2d_engine.run_chain), from the same DeckPhysics,
+  with the solver choices of the config's `box2d:` section (`settings_section`).
 """
 
 from __future__ import annotations
@@ -32,9 +33,11 @@ import os
 import shutil
 import sys
 import sysconfig
+from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
+from typing import Any
 
 from tapcolumn.errors import EngineError
 
@@ -59,6 +62,8 @@ class Engine:
     library: str = ""
     library_package: str = ""  # the package that ships it, for the error message
     driver: str = ""
+    # the config section of that module's own solver choices ("": none)
+    settings_section: str = ""
 
 
 ENGINES = {
@@ -96,6 +101,7 @@ ENGINES = {
         restart_signature=b"tapcolumn-box2d-restart",
         module="tapcolumn.box2d_engine",
         python_package="Box2D",
+        settings_section="box2d",
     ),
 }
 
@@ -107,6 +113,13 @@ def spec(engine: str) -> Engine:
     except KeyError:
         known = ", ".join(sorted(ENGINES))
         raise EngineError(f"engine = {engine!r} is not one of {known}") from None
+
+
+def config_settings(engine: str, config: Mapping[str, Any]) -> dict[str, Any] | None:
+    """The section of a validated config holding `engine`'s solver choices (box2d: `box2d:`),
+    for tapcolumn.segment.run_segment; None for an engine that has none (the deck engines)."""
+    section = spec(engine).settings_section
+    return dict(config.get(section, {})) if section else None
 
 
 def find(engine: str = "liggghts") -> str:

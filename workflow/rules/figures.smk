@@ -124,3 +124,48 @@ if not FROM_TABLES:
             "{params.tapcolumn} figure tap_movie --taps {input.taps} --out {params.stem}"
             " --option movie={input.dump} --option log={input.engine_log}"
             " --option strip={output.strip} 2> {log}"
+
+
+# The progress figures read their tables' files themselves, and only the columns they draw
+# (analysis.figures.phi_trace / cost_per_gamma): no `--taps`, which would load every column.
+TRACE_FIGURES = {
+    "phi_trace": {"taps": TABLES["taps"], "steps": TABLES["steps"]},
+    "cost_per_gamma": {"taps": TABLES["taps"], "timings": TABLES["timings"]},
+}
+# their command-line tables and options, as text fixed here: a rule's shell text is formatted
+# when its job runs, by when the loop below has moved on to the last figure
+TRACE_FIGURE_ARGS = {
+    "phi_trace": f"--steps {TABLES['steps']} --option taps_table={TABLES['taps']}"
+    f" --option taps_averaged={STUDY['protocol']['taps_averaged']}",
+    "cost_per_gamma": f"--option taps_table={TABLES['taps']}"
+    f" --option timings={TABLES['timings']}",
+}
+
+for _figure in [f for f in TRACE_FIGURES if f in FIGURES]:
+
+    rule:
+        name:
+            f"trace_figure_{_figure}"
+        input:
+            **TRACE_FIGURES[_figure],
+        output:
+            png=report(
+                f"{RESULTS}/figures/{_figure}.png",
+                caption=f"../report/{_figure}.rst",
+                category="Figures",
+                subcategory="Progress",
+            ),
+            pdf=f"{RESULTS}/figures/{_figure}.pdf",
+        log:
+            f"{RESULTS}/logs/figures/{_figure}.log",
+        resources:
+            mem_mb=TABLE_MEM_MB,
+            runtime=30,
+        params:
+            tapcolumn=TAPCOLUMN,
+            figure=_figure,
+            args=TRACE_FIGURE_ARGS[_figure],
+            stem=lambda wc, output: output.png.removesuffix(".png"),
+        shell:
+            "{params.tapcolumn} figure {params.figure} --out {params.stem} {params.args}"
+            " 2> {log}"
