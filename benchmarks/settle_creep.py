@@ -7,9 +7,9 @@ select other packings than the hard-body solver's. This follows the gap code thr
 of the kept tap of the many-pour protocol (a fresh pour, two taps at Gamma, the third filmed):
 the time of the last change of the gap code against the landing time and the settle's end.
 
-    .venv/bin/python benchmarks/settle_creep.py [--pours 6] [--out benchmarks/results]
+    .venv/bin/python benchmarks/settle_creep.py [--pours 8] [--out data/studies]
 
-Writes settle_creep.csv (one row per engine, scene, Gamma and pour) and settle_creep.md.
+Writes settle_creep.csv (one row per engine, scene, Gamma and pour) and prints the summary.
 """
 
 from __future__ import annotations
@@ -101,8 +101,8 @@ def one_pour(engine: str, sc: dict, config: dict, gamma: float, seed: int, work:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--pours", type=int, default=6)
-    ap.add_argument("--out", type=Path, default=REPO / "benchmarks" / "results")
+    ap.add_argument("--pours", type=int, default=8)
+    ap.add_argument("--out", type=Path, default=REPO / "data" / "studies")
     ap.add_argument("--engines", nargs="+", default=list(ENGINES))
     args = ap.parse_args()
     rows = []
@@ -134,7 +134,7 @@ def main() -> int:
         )
         .reset_index()
     )
-    (args.out / "settle_creep.md").write_text(summary.to_markdown(index=False, floatfmt=".3g"))
+    print(summary.to_markdown(index=False, floatfmt=".3g"))
     print(summary.to_string())
     return 0
 

@@ -264,6 +264,48 @@ def _pm(mean: float, se: float, digits: int = 4) -> str:
     return f"{mean:.{digits}f} ± {se:.{digits}f}" if np.isfinite(se) else f"{mean:.{digits}f}"
 
 
+def hard_table(table: pd.DataFrame) -> str:
+    """Markdown table of Box2D (the paper's settings) against LIGGGHTS accurate, per cell."""
+    lines = [
+        "| setting | H | μ | Γ | pours | φ_rigid box2d | φ_rigid LIGGGHTS acc. | Δφ (z) "
+        "| φ_inf | Δφ_inf (z) | stacked box2d | stacked LIGGGHTS | σ_V² box2d | σ_V² LIGGGHTS "
+        "| CPU s/tap box2d / LIGGGHTS |",
+        "|---|---:|---:|---:|---:|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in table[table.setting == stats.HARD_PAPER].itertuples():
+        lines.append(
+            f"| {r.setting} | {r.H:g} | {r.mu:g} | {r.gamma:g} | {r.pours}/{r.soft_pours:.0f} "
+            f"| {_pm(r.phi_rigid_mean, r.phi_rigid_se)} "
+            f"| {_pm(r.soft_phi_rigid_mean, r.soft_phi_rigid_se)} "
+            f"| {_pm(r.dphi_soft, r.dphi_soft_se)} ({r.dphi_soft_z:+.2f}) "
+            f"| {_pm(r.phi_inf, r.phi_inf_se)} | {_pm(r.dphi_inf, r.dphi_inf_se)} "
+            f"({r.dphi_inf_z:+.2f}) | {_pm(r.stacked_mean, r.stacked_se, 2)} "
+            f"| {_pm(r.soft_stacked_mean, r.soft_stacked_se, 2)} "
+            f"| {_pm(r.V_var, r.V_var_se)} | {_pm(r.soft_V_var, r.soft_V_var_se)} "
+            f"| {r.cpu_per_tap:.3g} / {r.soft_cpu_per_tap:.3g} |"
+        )
+    return "\n".join(lines)
+
+
+def ablation_table(ablations: pd.DataFrame) -> str:
+    """Markdown table of each Box2D choice changed alone against the paper's."""
+    lines = [
+        "| setting | H | μ | Γ | pours (paired) | φ_rigid | Δφ (z) | Δ stacked (z) "
+        "| Δσ_V² (z) | settle time (paper's) | failed pours | CPU s/tap |",
+        "|---|---:|---:|---:|---:|---|---|---|---|---|---:|---:|",
+    ]
+    for r in ablations.itertuples():
+        lines.append(
+            f"| {r.setting} | {r.H:g} | {r.mu:g} | {r.gamma:g} | {r.pours} ({r.paired_pours}) "
+            f"| {_pm(r.phi_rigid_mean, r.phi_rigid_se)} | {_pm(r.dphi, r.dphi_se)} "
+            f"({r.dphi_z:+.2f}) | {_pm(r.dstacked, r.dstacked_se, 2)} ({r.dstacked_z:+.2f}) "
+            f"| {_pm(r.dVvar, r.dVvar_se)} ({r.dVvar_z:+.2f}) "
+            f"| {r.settle_time:.3g} ({r.settle_time_reference:.3g}) | {r.failed_pours} "
+            f"| {r.cpu_per_tap:.3g} |"
+        )
+    return "\n".join(lines)
+
+
 def hard_vs_soft(
     runs: pd.DataFrame,
     record: Mapping[str, Any],
@@ -296,40 +338,14 @@ def hard_vs_soft(
         f"the same pours (paired s.e.). {source}. Total "
         f"{runs.wall_seconds.sum():.0f} s of engine runs (wall).",
         "",
-        "| setting | H | μ | Γ | pours | φ_rigid box2d | φ_rigid LIGGGHTS acc. | Δφ (z) "
-        "| φ_inf | Δφ_inf (z) | stacked box2d | stacked LIGGGHTS | σ_V² box2d | σ_V² LIGGGHTS "
-        "| CPU s/tap box2d / LIGGGHTS |",
-        "|---|---:|---:|---:|---:|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for r in table[table.setting == stats.HARD_PAPER].itertuples():
-        lines.append(
-            f"| {r.setting} | {r.H:g} | {r.mu:g} | {r.gamma:g} | {r.pours}/{r.soft_pours:.0f} "
-            f"| {_pm(r.phi_rigid_mean, r.phi_rigid_se)} "
-            f"| {_pm(r.soft_phi_rigid_mean, r.soft_phi_rigid_se)} "
-            f"| {_pm(r.dphi_soft, r.dphi_soft_se)} ({r.dphi_soft_z:+.2f}) "
-            f"| {_pm(r.phi_inf, r.phi_inf_se)} | {_pm(r.dphi_inf, r.dphi_inf_se)} "
-            f"({r.dphi_inf_z:+.2f}) | {_pm(r.stacked_mean, r.stacked_se, 2)} "
-            f"| {_pm(r.soft_stacked_mean, r.soft_stacked_se, 2)} "
-            f"| {_pm(r.V_var, r.V_var_se)} | {_pm(r.soft_V_var, r.soft_V_var_se)} "
-            f"| {r.cpu_per_tap:.3g} / {r.soft_cpu_per_tap:.3g} |"
-        )
+    lines += hard_table(table).split("\n")
     lines += [
         "",
         f"## Box2D choices, one at a time, against the paper's ({stats.HARD_PAPER})",
         "",
-        "| setting | H | μ | Γ | pours (paired) | φ_rigid | Δφ (z) | Δ stacked (z) "
-        "| Δσ_V² (z) | settle time (paper's) | failed pours | CPU s/tap |",
-        "|---|---:|---:|---:|---:|---|---|---|---|---|---:|---:|",
     ]
-    for r in ablations.itertuples():
-        lines.append(
-            f"| {r.setting} | {r.H:g} | {r.mu:g} | {r.gamma:g} | {r.pours} ({r.paired_pours}) "
-            f"| {_pm(r.phi_rigid_mean, r.phi_rigid_se)} | {_pm(r.dphi, r.dphi_se)} "
-            f"({r.dphi_z:+.2f}) | {_pm(r.dstacked, r.dstacked_se, 2)} ({r.dstacked_z:+.2f}) "
-            f"| {_pm(r.dVvar, r.dVvar_se)} ({r.dVvar_z:+.2f}) "
-            f"| {r.settle_time:.3g} ({r.settle_time_reference:.3g}) | {r.failed_pours} "
-            f"| {r.cpu_per_tap:.3g} |"
-        )
+    lines += ablation_table(ablations).split("\n")
     (out / "hard_vs_soft.md").write_text("\n".join(lines) + "\n")
 
 

@@ -1,0 +1,43 @@
+"""The stored hard-vs-soft measurements (issue 16) and the doc page generated from them."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+from analysis.settle_creep import creep_summary, creep_table
+
+REPO = Path(__file__).resolve().parent.parent
+DATA = REPO / "data" / "studies"
+DOC = REPO / "docs" / "hard_vs_soft.md"
+
+
+def creep() -> pd.DataFrame:
+    return creep_summary(pd.read_csv(DATA / "settle_creep.csv"))
+
+
+def test_creep_summary_means_are_the_pours_means():
+    pours = pd.read_csv(DATA / "settle_creep.csv")
+    summary = creep().set_index(["engine", "mu", "gamma"])
+    for key, g in pours.groupby(["engine", "mu", "gamma"]):
+        assert summary.loc[key, "pours"] == len(g)
+        assert abs(summary.loc[key, "stacked_final"] - g.stacked_final.mean()) < 1e-12
+
+
+def test_soft_frictionless_column_loses_stacked_gaps_after_landing_plus_20_and_box2d_keeps_them():
+    """The measured finding the doc page states: at Gamma = 10 frictionless both engines hold
+    the same stacked gaps 20 time units after landing (within 2 s.e.); at rest the soft column
+    has fewer by more than 3 s.e., Box2D's changed by less than one gap."""
+    s = creep().set_index(["engine", "mu", "gamma"])
+    soft, hard = s.loc[("liggghts", 1e-5, 10.0)], s.loc[("box2d", 1e-5, 10.0)]
+    mid = "stacked_landing_plus_20"
+    se = (soft[f"{mid}_se"] ** 2 + hard[f"{mid}_se"] ** 2) ** 0.5
+    assert abs(soft[mid] - hard[mid]) < 2 * se
+    se = (soft.stacked_final_se**2 + hard.stacked_final_se**2) ** 0.5
+    assert hard.stacked_final - soft.stacked_final > 3 * se
+    assert hard[mid] - hard.stacked_final < 1.0
+
+
+def test_doc_creep_table_is_the_stored_data():
+    assert creep_table(creep()) in DOC.read_text(), "regenerate (benchmarks/readme_tables.py)"
