@@ -32,6 +32,11 @@ protocol:
   # 8 Gamma steps per job: tens of minutes per cluster job at the accurate preset
   taps_per_job: 1040
 
+# what a segment keeps: its rows, restart and gzipped log (about 0.3 KB per tap), not the
+# per-tap settled dumps (1.6 KB per tap; the taps table holds the settled positions)
+outputs:
+  settled_dumps: false
+
 steady:
   widths: [1.846]
   gammas: [1.9, 5.1, 14.4]

@@ -258,7 +258,9 @@ properties:
     default: {}
     properties:
       settled_dumps:
-        description: Keep the settled-state dump of every tap (needed for Fig. 1 and gap statistics).
+        description: >
+          Keep the settled-state dump of every tap (1.6 KB per tap at N = 24; the figures do not
+          read it: the taps table holds the settled positions, heights and xs, and the gap code).
         type: boolean
         default: true
       engine_logs:
