@@ -222,7 +222,9 @@ def test_figures_from_stored_tables_start_no_engine(smoke_run, tmp_path, layout_
     inside (the format before the datasets): every figure again, the same bytes, no engine."""
     stored = tmp_path / "stored"
     (stored / RESULTS).mkdir(parents=True)
-    shutil.copy2(smoke_run / RESULTS / "steps.parquet", stored / RESULTS / "steps.parquet")
+    # timings too: the figure cost_per_gamma is drawn from it (without it, it is left out)
+    for name in ("steps.parquet", "timings.parquet"):
+        shutil.copy2(smoke_run / RESULTS / name, stored / RESULTS / name)
     if layout_of == "datasets":
         for name in ("taps.parquet", "taps_lists.parquet"):
             shutil.copytree(smoke_run / RESULTS / name, stored / RESULTS / name)

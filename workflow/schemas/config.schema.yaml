@@ -17,6 +17,89 @@ properties:
     type: string
     enum: [liggghts, lammps, box2d]
     default: liggghts
+  engine_driver:
+    description: >
+      How the liggghts engine runs a segment's deck (box2d, run in-process, ignores it): `process`, the `liggghts -in` executable, or
+      `library`, the same deck run command by command through Debian's libliggghts.so.3 (package
+      libliggghts3) in a child Python process (tapcolumn/liggghts_driver.py), supervised like the
+      executable and writing the same files. With no driver_levers both give the same per-tap
+      table to the byte.
+    type: string
+    enum: [process, library]
+    default: process
+  driver_levers:
+    description: >
+      Phases of the tap cycle the library driver (engine_driver library) replaces, each off
+      unless listed. `skip_free_flight`: during a kick tap's flight, whenever no disk touches
+      another disk or a wall, move the disks on their straight lines analytically up to just
+      before the next contact (same physics; positions differ from stepping by rounding only, so
+      the taps are statistically, not bytewise, the same). Runs with a movie or the overlap
+      monitor step every flight.
+    type: array
+    items:
+      type: string
+      enum: [skip_free_flight]
+    uniqueItems: true
+    default: []
+  box2d:
+    description: >
+      The solver choices of engine box2d (docs/box2d.md); the defaults are the paper's method
+      (Box2D 2.3's own values). Read only when engine is box2d.
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      dt:
+        description: Box2D's fixed time step (paper 0.0031 sqrt(sigma/g)).
+        type: number
+        exclusiveMinimum: 0
+        default: 0.0031
+      velocity_iterations:
+        description: Velocity iterations of the sequential-impulse solver per step (paper 25).
+        type: integer
+        minimum: 1
+        default: 25
+      position_iterations:
+        description: Position (penetration) iterations per step (paper 25).
+        type: integer
+        minimum: 1
+        default: 25
+      warm_starting:
+        description: Start each step's contact impulses from the previous step's (Box2D's default).
+        type: boolean
+        default: true
+      continuous:
+        description: Continuous collision (time of impact) for fast disks (Box2D's default).
+        type: boolean
+        default: true
+      sleeping:
+        description: >
+          Box2D's own sleeping (a body slower than 0.01 for 0.5 time units freezes). Off: the
+          rest criterion of the soft decks alone decides when a tap has settled.
+        type: boolean
+        default: false
+      restitution_threshold:
+        description: >
+          Impact speed below which Box2D makes an impact perfectly inelastic (compiled
+          b2_velocityThreshold 1.0), set exactly by a change of Box2D's units.
+        type: number
+        exclusiveMinimum: 0
+        default: 1.0
+      linear_slop:
+        description: >
+          Box2D's penetration allowance (compiled b2_linearSlop 0.005; the edges' skin is twice
+          it), set exactly by a change of Box2D's units: settled contacts overlap by 0 to this.
+        type: number
+        exclusiveMinimum: 0
+        default: 0.005
+      body_order:
+        description: >
+          The order the disks' bodies are created in, which sets the order the solver visits
+          their contacts: `poured` (bottom to top), `reversed`, or `shuffled-<seed>` (a fixed
+          random order).
+        type: string
+        pattern: "^(poured|reversed|shuffled-[0-9]+)$"
+        default: poured
   preset:
     description: Name of the accuracy preset (a key of `presets`) used by every scene.
     type: string
@@ -175,7 +258,9 @@ properties:
     default: {}
     properties:
       settled_dumps:
-        description: Keep the settled-state dump of every tap (needed for Fig. 1 and gap statistics).
+        description: >
+          Keep the settled-state dump of every tap (1.6 KB per tap at N = 24; the figures do not
+          read it: the taps table holds the settled positions, heights and xs, and the gap code).
         type: boolean
         default: true
       engine_logs:
@@ -270,9 +355,9 @@ $defs:
         exclusiveMinimum: 0
         maximum: 1
       tap:
-        description: How a tap is applied. `kick` is the paper's (container thrown at v0 = Gamma, exact container frame); `sine` is a lab-frame vibrating base.
+        description: How a tap is applied. `kick` is the paper's (container thrown at v0 = Gamma under the resting column, whose base strikes it; exact container frame); `comoving` launches container and disks at v0 together (no launch impact), the container stopping dead on landing as in the kick; `sine` is a lab-frame vibrating base.
         type: string
-        enum: [kick, sine]
+        enum: [kick, comoving, sine]
         default: kick
       sine_frequency:
         description: For tap = sine, the frequency nu of the one-period sine pulse of the base; the amplitude is A = Gamma g / (2 pi nu)^2.
