@@ -893,3 +893,34 @@ def test_engine_cells_take_the_rigid_volume_when_asked():
     assert measured.V_var == pytest.approx(0.0, abs=1e-12)
     with pytest.raises(ValueError, match="volume"):
         summaries.engine_cells(pours, "soft")
+
+
+def test_legacy_runs_get_the_equal_height_n_and_the_volume_of_their_kept_tap():
+    """Runs of the former paired_pours script (no N, no V columns) are filled in: N of the
+    equal-height column, V_rigid = N pi / 4 / phi_rigid of the one kept tap, M2 = 0."""
+    import math
+
+    import pandas as pd
+
+    from tapcolumn.studies.cache import from_legacy
+
+    old = pd.DataFrame(
+        [
+            {
+                "setting": "E4e+08_dt0.05",
+                "H": 1.846,
+                "mu": 1e-5,
+                "gamma": 3.0,
+                "seed": 1001,
+                "failure": None,
+                "phi_rigid": 0.7,
+                "phi": 0.71,
+                "gap_code": "zz",
+                "cpu_per_tap": 0.9,
+            }
+        ]
+    )
+    row = from_legacy(old).iloc[0]
+    assert row.N == 24 and row.engine == "liggghts"
+    assert abs(row.V_rigid_mean - 24 * math.pi / 4 / 0.7) < 1e-12 and row.V_rigid_m2 == 0.0
+    assert row.cpu_per_tap_kept == 0.9

@@ -22,6 +22,7 @@ from typing import Any
 import pandas as pd
 
 from analysis.pour_stats import MOMENTS
+from tapcolumn import config as cfg
 from tapcolumn.studies.spec import CellSpec, StudyError, name_of
 
 KEYS = ["study", "setting", "cell", "seed", "fingerprint"]
@@ -202,7 +203,27 @@ def from_legacy(runs: pd.DataFrame, study: str = "paired_pours") -> pd.DataFrame
     out["phi_rigid_m2"] = 0.0
     out["phi_m2"] = 0.0
     out["failure"] = ["" if pd.isna(f) else str(f) for f in out.failure]
-    return out.reindex(columns=COLUMNS)
+    return fill_legacy_scene(out.reindex(columns=COLUMNS))
+
+
+def fill_legacy_scene(runs: pd.DataFrame) -> pd.DataFrame:
+    """Runs imported from the former script carry no N and engine: they were LIGGGHTS runs of
+    the equal-height columns (config.equal_height_n), which is what is filled in."""
+    out = runs.copy()
+    missing = out.N.isna() if "N" in out else pd.Series(True, index=out.index)
+    out.loc[missing, "N"] = [cfg.equal_height_n(h) for h in out.loc[missing, "H"]]
+    if "engine" in out:
+        out["engine"] = out.engine.astype(object)
+        out.loc[missing & out.engine.isna(), "engine"] = "liggghts"
+    # one kept tap per pour: its V from its phi (V = N pi / 4 / phi), M2 0, cost of every tap
+    for v, phi in (("V_rigid", "phi_rigid"), ("V", "phi")):
+        if f"{v}_mean" in out and f"{phi}_mean" in out:
+            gap = out[f"{v}_mean"].isna() & out[f"{phi}_mean"].notna()
+            out.loc[gap, f"{v}_mean"] = out.N[gap] * math.pi / 4.0 / out[f"{phi}_mean"][gap]
+            out.loc[gap, f"{v}_m2"] = 0.0
+    if "cpu_per_tap_kept" in out and "cpu_per_tap" in out:
+        out["cpu_per_tap_kept"] = out.cpu_per_tap_kept.fillna(out.cpu_per_tap)
+    return out
 
 
 def read_runs(path: Path, study: str = "paired_pours") -> pd.DataFrame:

@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from analysis import studies as stats
+from tapcolumn.studies.cache import fill_legacy_scene
 from tapcolumn.studies.spec import REPO, STUDIES_DIR
 
 DATA_DIR = REPO / "data" / "studies"
@@ -315,6 +316,8 @@ def hard_vs_soft(
 ) -> None:
     """Box2D (the paper's method) per cell against paired_pours' LIGGGHTS accurate and rigid
     limit on the same pours, and each Box2D ablation against the paper's choices."""
+    if soft is not None:  # runs imported from the former script have no N (cache.from_legacy)
+        soft = fill_legacy_scene(soft)
     table = stats.hard_vs_soft(runs, soft, record["base_preset"])
     table["soft_runs"] = soft_source
     ablations = stats.hard_ablations(runs)
