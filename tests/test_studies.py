@@ -68,12 +68,14 @@ def test_default_studies_expand_to_their_cells():
         "jitter_exploration": 3 * 2,
         "cost_vs_n": 8,
         "engine_speed": 3 * 6,
-        "hard_vs_soft": 8 + 6 * 4,  # the paper's Box2D in every cell, 6 ablations at 1.846
+        "hard_vs_soft": 8 + 9 * 4,  # the paper's Box2D in every cell, 9 ablations at 1.846
     }
     hard = studies["hard_vs_soft"]
     plans = {(c.setting, c.cell[:6]): c.pours.count for c in hard.cells}
     assert plans["box2d", "H1.846"] == 100 and plans["box2d", "H1.28_"] == 40
-    assert {n for (s, _), n in plans.items() if s != "box2d"} == {40}
+    # 40 pours per ablation; 20 at 400 iterations, 10 where a pour may never come to rest
+    assert {n for (s, _), n in plans.items() if s != "box2d"} == {10, 20, 40}
+    assert plans["dt0.00031", "H1.846"] == 10 and plans["iter400", "H1.846"] == 20
     assert hard.cell("box2d", "H1.846_mu0.5_G3").pours.first_seed == 1001
     accurate = studies["paired_pours"].cell("E4e+08_dt0.05", "H1.28_mu1e-05_G10")
     assert accurate.preset["youngs_modulus"] == 4e8 and accurate.preset["dt_fraction"] == 0.05
