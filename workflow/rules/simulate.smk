@@ -30,7 +30,11 @@ if not FROM_TABLES:
                 else []
             ),
         log:
-            str(tc_layout.segment_log(ROOT, "{scene}", "{kind}", "{instance}", "{segment}")),
+            str(
+                tc_layout.segment_log(
+                    ROOT, "{scene}", "{kind}", "{instance}", "{segment}"
+                )
+            ),
         threads: 1
         # from the segment's predicted engine time at its Gamma values (tapcolumn/resources.py),
         # so a Gamma = 20 segment at `accurate` asks for ~100 min and a Gamma = 1 one for ~10;
