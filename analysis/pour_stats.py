@@ -38,6 +38,16 @@ def sem(values: Sequence[float] | pd.Series) -> float:
     return float(v.std(ddof=1) / math.sqrt(len(v))) if len(v) > 1 else math.inf
 
 
+def means_with_se(group: pd.DataFrame, columns: Sequence[str]) -> dict[str, float]:
+    """Per column its mean over the rows (pours) and that mean's standard error (`sem`), as
+    `<column>` and `<column>_se` (NaN for one row)."""
+    out: dict[str, float] = {}
+    for col in columns:
+        out[col] = float(group[col].mean())
+        out[f"{col}_se"] = sem(group[col]) if len(group) > 1 else math.nan
+    return out
+
+
 def packings(v_rigid: Sequence[float]) -> str:
     """The distinct packings of a chain: its V_rigid values rounded to 1e-3, space-separated."""
     rounded = sorted(set(np.round(np.asarray(v_rigid, dtype=float), PACKING_DECIMALS).tolist()))

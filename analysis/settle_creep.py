@@ -7,9 +7,9 @@ when the code last changed, and when the settle ended. Times in sqrt(sigma/g) fr
 
 from __future__ import annotations
 
-import math
-
 import pandas as pd
+
+from analysis.pour_stats import means_with_se
 
 STAGES = ("stacked_landing_plus_5", "stacked_landing_plus_20", "stacked_final")
 
@@ -20,9 +20,7 @@ def creep_summary(pours: pd.DataFrame) -> pd.DataFrame:
     rows = []
     for (engine, mu, gamma), g in pours.groupby(["engine", "mu", "gamma"], sort=True):
         row = {"engine": engine, "mu": mu, "gamma": gamma, "pours": len(g)}
-        for col in STAGES:
-            row[col] = float(g[col].mean())
-            row[f"{col}_se"] = float(g[col].std(ddof=1) / math.sqrt(len(g)))
+        row |= means_with_se(g, STAGES)
         row["landing"] = float(g.landing.mean())
         row["last_change"] = float(g.last_change.mean())
         row["last_change_max"] = float(g.last_change.max())

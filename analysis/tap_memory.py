@@ -6,20 +6,19 @@ the pour and after the taps, with standard errors over the pours.
 
 from __future__ import annotations
 
-import math
-
 import pandas as pd
+
+from analysis.pour_stats import means_with_se
 
 
 def memory_summary(pours: pd.DataFrame) -> pd.DataFrame:
     rows = []
     for (engine, mu, gamma), g in pours.groupby(["engine", "mu", "gamma"], sort=True):
-        n = len(g)
-        row = {"engine": engine, "mu": mu, "gamma": gamma, "pours": n}
+        row = {"engine": engine, "mu": mu, "gamma": gamma, "pours": len(g)}
         row["kept_pour_packing"] = float(g.last_is_pour.astype(bool).mean())
-        for col in ("stacked_pour", "stacked_last", "phi_rigid_pour", "phi_rigid_last"):
-            row[col] = float(g[col].mean())
-            row[f"{col}_se"] = float(g[col].std(ddof=1) / math.sqrt(n)) if n > 1 else math.nan
+        row |= means_with_se(
+            g, ("stacked_pour", "stacked_last", "phi_rigid_pour", "phi_rigid_last")
+        )
         rows.append(row)
     return pd.DataFrame(rows)
 
