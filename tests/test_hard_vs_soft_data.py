@@ -41,3 +41,25 @@ def test_soft_frictionless_column_loses_stacked_gaps_after_landing_plus_20_and_b
 
 def test_doc_creep_table_is_the_stored_data():
     assert creep_table(creep()) in DOC.read_text(), "regenerate (benchmarks/readme_tables.py)"
+
+
+def test_doc_hard_vs_soft_tables_are_the_stored_data():
+    from tapcolumn.studies import summarise
+
+    text = DOC.read_text()
+    assert summarise.hard_table(pd.read_csv(DATA / "hard_vs_soft.csv")) in text
+    assert summarise.ablation_table(pd.read_csv(DATA / "hard_vs_soft_ablations.csv")) in text
+
+
+def test_box2d_frictionless_taps_keep_the_poured_packing_and_soft_taps_do_not():
+    """The stored tap-memory measurement: the two methods pour the same columns (mean stacked
+    gaps within 2 s.e.); at least 80 % of Box2D's frictionless pours keep their packing through
+    three taps at Gamma = 10, at most 20 % of LIGGGHTS' do."""
+    from analysis.tap_memory import memory_summary, memory_table
+
+    s = memory_summary(pd.read_csv(DATA / "tap_memory.csv")).set_index(["engine", "mu", "gamma"])
+    hard, soft = s.loc[("box2d", 1e-5, 10.0)], s.loc[("liggghts", 1e-5, 10.0)]
+    se = (hard.stacked_pour_se**2 + soft.stacked_pour_se**2) ** 0.5
+    assert abs(hard.stacked_pour - soft.stacked_pour) < 2 * se
+    assert hard.kept_pour_packing >= 0.8 and soft.kept_pour_packing <= 0.2
+    assert memory_table(s.reset_index()) in DOC.read_text()

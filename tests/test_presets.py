@@ -85,3 +85,34 @@ def test_accurate_is_within_0_002_of_the_rigid_limit_at_two_standard_errors():
     assert (margin <= 0.002).all(), accurate[["H", "mu", "gamma", "error_rigid", "error_rigid_sem"]]
     fast = pour_rows("fast")
     assert ((fast.error_rigid.abs() - 2 * fast.error_rigid_sem) > 0.002).any()
+
+
+DAMPED = REPO / "data" / "studies" / "paired_pours_damped.csv"
+
+
+def test_law_change_difference_and_error_are_those_of_independent_means():
+    """after - before and its s.e. sqrt(se_a^2 + se_b^2), on a cell made up for the test."""
+    from analysis.law_change import law_change
+
+    row = {"setting": "E4e+08_dt0.05", "H": 1.846, "mu": 0.5, "gamma": 3.0}
+    row |= {"youngs_modulus": 4e8, "dt_fraction": 0.05, "settle_ke": 1e-8, "pours": 100}
+    before = pd.DataFrame([row | {"phi_rigid_mean": 0.70, "phi_rigid_sem": 0.003}])
+    after = pd.DataFrame([row | {"phi_rigid_mean": 0.71, "phi_rigid_sem": 0.004}])
+    for t in (before, after):
+        t["error_rigid"], t["error_rigid_sem"] = 0.0, 0.001
+    change = law_change(before, after).iloc[0]
+    assert abs(change.dphi - 0.01) < 1e-12
+    assert abs(change.dphi_se - 0.005) < 1e-12
+    assert abs(change.dphi_z - 2.0) < 1e-9
+
+
+def test_docs_law_change_table_is_the_study_data():
+    """docs/accuracy.md's table of what moved with the frictional law is the stored summaries'."""
+    from analysis.law_change import law_change, law_change_table
+
+    change = law_change(pd.read_csv(DAMPED), pd.read_csv(POURS))
+    assert sorted(set(change.H)) == [1.28, 1.846] and set(change.mu) == {0.5}
+    table = law_change_table(change, builtin_presets())
+    assert table in (REPO / "docs" / "accuracy.md").read_text(), (
+        "regenerate docs/accuracy.md (benchmarks/readme_tables.py)"
+    )

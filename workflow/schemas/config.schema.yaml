@@ -140,9 +140,9 @@ properties:
       mean phi against the rigid limit over independent pours (the paired_pours study,
       H = 1.846 and 1.28, both frictions, Gamma = 3 and 10; tables in docs/accuracy.md, checked by
       tests/test_presets.py) and engine CPU per tap at H = 1.846, N = 24 (make bench):
-      fast (E = 1e7): within 0.002 at Gamma = 3, biased by about +-0.015 at Gamma = 10 at
+      fast (E = 1e7): within 0.002 at Gamma = 3, biased by +0.013 / -0.025 (frictionless / frictional) at Gamma = 10 at
       H = 1.846; 0.14-1.26 s per tap at Gamma = 1-20; for the minutes-long default study.
-      standard (E = 1e8): errors up to 0.0055 +- 0.0026; 0.24-2.66 s per tap.
+      standard (E = 1e8): errors up to 0.0067 +- 0.0028; 0.24-2.66 s per tap.
       accurate (E = 4e8): within 0.002 at two standard errors in every cell; 0.33-4.01 s per tap.
       Extra presets may be defined here and picked with `preset`.
     type: object
