@@ -211,7 +211,8 @@ def fill_legacy_scene(runs: pd.DataFrame) -> pd.DataFrame:
     the equal-height columns (config.equal_height_n), which is what is filled in."""
     out = runs.copy()
     missing = out.N.isna() if "N" in out else pd.Series(True, index=out.index)
-    out.loc[missing, "N"] = [cfg.equal_height_n(h) for h in out.loc[missing, "H"]]
+    if missing.any():
+        out.loc[missing, "N"] = [cfg.equal_height_n(h) for h in out.loc[missing, "H"]]
     if "engine" in out:
         out["engine"] = out.engine.astype(object)
         out.loc[missing & out.engine.isna(), "engine"] = "liggghts"
@@ -219,6 +220,8 @@ def fill_legacy_scene(runs: pd.DataFrame) -> pd.DataFrame:
     for v, phi in (("V_rigid", "phi_rigid"), ("V", "phi")):
         if f"{v}_mean" in out and f"{phi}_mean" in out:
             gap = out[f"{v}_mean"].isna() & out[f"{phi}_mean"].notna()
+            if not gap.any():
+                continue
             out.loc[gap, f"{v}_mean"] = out.N[gap] * math.pi / 4.0 / out[f"{phi}_mean"][gap]
             out.loc[gap, f"{v}_m2"] = 0.0
     if "cpu_per_tap_kept" in out and "cpu_per_tap" in out:
