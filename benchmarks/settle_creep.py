@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from analysis import dumps, geometry, tap_timeline
+from analysis.settle_creep import creep_summary, creep_table
 from tapcolumn import config as cfg
 from tapcolumn import scene
 from tapcolumn.segment import MOVIE_FILE, run_segment
@@ -120,22 +121,7 @@ def main() -> int:
     table = pd.DataFrame(rows)
     args.out.mkdir(parents=True, exist_ok=True)
     table.to_csv(args.out / "settle_creep.csv", index=False)
-    summary = (
-        table.groupby(["engine", "mu", "gamma"])
-        .agg(
-            pours=("seed", "size"),
-            settle_end=("settle_end", "mean"),
-            last_change=("last_change", "mean"),
-            last_change_max=("last_change", "max"),
-            changes_after_20=("changes_after_landing_plus_20", "sum"),
-            stacked_plus_5=("stacked_landing_plus_5", "mean"),
-            stacked_plus_20=("stacked_landing_plus_20", "mean"),
-            stacked_final=("stacked_final", "mean"),
-        )
-        .reset_index()
-    )
-    print(summary.to_markdown(index=False, floatfmt=".3g"))
-    print(summary.to_string())
+    print(creep_table(creep_summary(table)))
     return 0
 
 

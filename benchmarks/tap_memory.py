@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from analysis.tap_memory import memory_summary, memory_table
 from tapcolumn import config as cfg
 from tapcolumn import scene
 from tapcolumn.segment import run_segment
@@ -62,15 +63,7 @@ def main() -> int:
                     print(rows[-1], flush=True)
     table = pd.DataFrame(rows)
     table.to_csv(args.out, index=False)
-    summary = table.groupby(["engine", "mu", "gamma"]).agg(
-        pours=("seed", "size"),
-        last_is_pour=("last_is_pour", "mean"),
-        stacked_pour=("stacked_pour", "mean"),
-        stacked_last=("stacked_last", "mean"),
-        phi_pour=("phi_rigid_pour", "mean"),
-        phi_last=("phi_rigid_last", "mean"),
-    )
-    print(summary.to_string())
+    print(memory_table(memory_summary(table)))
     return 0
 
 
