@@ -392,6 +392,7 @@ def engine_doc_table(table: pd.DataFrame, a: str = "liggghts", b: str = "lammps"
 
 HARD_PAPER = "box2d"  # the hard_vs_soft setting that is the paper's method
 SOFT_ACCURATE = "E4e+08_dt0.05"  # paired_pours' setting at the accurate preset (LIGGGHTS)
+SOFT_ENGINES = ("liggghts", "lammps")
 MATCH = ["cell", "N"]  # a hard and a soft cell are the same cell: same knobs, same column
 
 
@@ -522,28 +523,40 @@ def hard_vs_soft(
     return table
 
 
-def hard_ablations(hard: pd.DataFrame, reference: str = HARD_PAPER) -> pd.DataFrame:
-    """Per (ablation setting, cell): the setting against `reference` (the paper's Box2D choices)
-    on the same pours - paired differences of phi_rigid and of stacked gaps with s.e. and z,
-    the difference of sigma_V^2 with s.e. in quadrature of the jackknife errors, both settings'
-    settling times and failed pours (a variant that never comes to rest fails its pours)."""
-    cells = pour_cells(hard)
-    ok = succeeded(hard)
+def hard_ablations(
+    hard: pd.DataFrame, soft: pd.DataFrame | None = None, reference: str = HARD_PAPER
+) -> pd.DataFrame:
+    """Per (ablation setting, cell): the setting against its reference on the same pours -
+    paired differences of phi_rigid and of stacked gaps with s.e. and z, the difference of
+    sigma_V^2 with s.e. in quadrature of the jackknife errors, both settings' settling times and
+    failed pours (a variant that never comes to rest fails its pours). A Box2D setting's
+    reference is `reference` (the paper's Box2D choices); a soft-engine setting's is the soft
+    study's LIGGGHTS accurate runs (SOFT_ACCURATE of `soft`, the same cell and column): an
+    ablation of the soft side changes one choice of the accurate preset."""
+    pool = hard
+    soft_ref = f"{SOFT_ACCURATE} (soft)"
+    if soft is not None and not soft.empty and "engine" in hard:
+        acc = soft[soft.setting == SOFT_ACCURATE].assign(setting=soft_ref)
+        pool = pd.concat([hard, acc[acc.cell.isin(hard.cell)]], ignore_index=True)
+    cells = pour_cells(pool)
+    engines = hard.groupby("setting").engine.first() if "engine" in hard else pd.Series()
+    ok = succeeded(pool)
     rows = []
-    for r in cells[cells.setting != reference].itertuples(index=False):
-        ref = cells[(cells.setting == reference) & (cells.cell == r.cell)]
+    for r in cells[~cells.setting.isin([reference, soft_ref])].itertuples(index=False):
+        own = soft_ref if engines.get(r.setting) in SOFT_ENGINES else reference
+        ref = cells[(cells.setting == own) & (cells.cell == r.cell) & (cells.N == r.N)]
         if ref.empty:
             continue
         ref = ref.iloc[0]
         a = ok[(ok.setting == r.setting) & (ok.cell == r.cell)]
-        b = ok[(ok.setting == reference) & (ok.cell == r.cell)]
+        b = ok[(ok.setting == own) & (ok.cell == r.cell) & (ok.N == r.N)]
         dphi = paired_difference(_by_seed(a, a.phi_rigid_mean), _by_seed(b, b.phi_rigid_mean))
         dgap = paired_difference(_by_seed(a, stacked_gaps(a)), _by_seed(b, stacked_gaps(b)))
         dv_se = float(np.hypot(r.V_var_se, ref.V_var_se))
         rows.append(
             {
                 "setting": r.setting,
-                "reference": reference,
+                "reference": own,
                 **{k: getattr(r, k) for k in ("cell", "H", "mu", "N", "gamma")},
                 "pours": r.pours,
                 "paired_pours": dphi["n"],

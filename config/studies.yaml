@@ -198,6 +198,14 @@ studies:
         pours: {count: 40}
       # the co-moving launch: container and grains given v0 together (no launch impact)
       comoving: {tap: comoving, only: {H: [1.846]}, pours: {count: 40}}
+      # the soft side's launch: LIGGGHTS accurate (paired_pours' E4e+08_dt0.05) launched co-moving,
+      # against that study's kicked runs on the same pours
+      liggghts_comoving:
+        engine: liggghts
+        youngs_modulus: 4.0e+8
+        tap: comoving
+        only: {H: [1.846]}
+        pours: {count: 40}
     cells:
       - {H: 1.846, mu: [0.5, 1.0e-5], gamma: [3.0, 10.0], pours: {count: 100}}
       - {H: 1.28, mu: [0.5, 1.0e-5], gamma: [3.0, 10.0]}

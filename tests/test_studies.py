@@ -68,7 +68,8 @@ def test_default_studies_expand_to_their_cells():
         "jitter_exploration": 3 * 2,
         "cost_vs_n": 8,
         "engine_speed": 3 * 6,
-        "hard_vs_soft": 8 + 9 * 4,  # the paper's Box2D in every cell, 9 ablations at 1.846
+        # the paper's Box2D in every cell, 9 Box2D and 1 LIGGGHTS ablation at 1.846
+        "hard_vs_soft": 8 + 10 * 4,
     }
     hard = studies["hard_vs_soft"]
     plans = {(c.setting, c.cell[:6]): c.pours.count for c in hard.cells}
@@ -452,6 +453,17 @@ def test_hard_vs_soft_differences_are_paired_over_the_same_pours():
     assert iter100.dphi == pytest.approx(0.01, abs=1e-12)
     assert iter100.dphi_se == pytest.approx(np.std([0.01, 0.0, 0.02], ddof=1) / 3**0.5, rel=1e-9)
     assert iter100.dstacked == pytest.approx(0.0, abs=1e-12)
+    # a soft-engine ablation is paired with the soft study's accurate runs, not with Box2D
+    comoving = synthetic_pours(
+        "liggghts_comoving", seeds[:3], accurate[:3] - 0.02, gaps[:3], v[:3], engine="liggghts"
+    )
+    both = pd.concat([hard, comoving], ignore_index=True)
+    soft_side = summaries.hard_ablations(both, soft).set_index("setting").loc["liggghts_comoving"]
+    assert soft_side.reference == f"{summaries.SOFT_ACCURATE} (soft)"
+    assert soft_side.paired_pours == 3 and soft_side.dphi == pytest.approx(-0.02, abs=1e-12)
+    assert summaries.hard_ablations(both, soft).set_index("setting").loc["iter100"].dphi == (
+        pytest.approx(0.01, abs=1e-12)
+    )
     # no soft table: the hard numbers stand, the soft columns are empty
     alone = summaries.hard_vs_soft(hard, None, FAST).set_index("setting").loc["box2d"]
     assert alone.phi_rigid_mean == paper.phi_rigid_mean and np.isnan(alone.dphi_soft)

@@ -291,13 +291,15 @@ def hard_table(table: pd.DataFrame) -> str:
 def ablation_table(ablations: pd.DataFrame) -> str:
     """Markdown table of each Box2D choice changed alone against the paper's."""
     lines = [
-        "| setting | H | μ | Γ | pours (paired) | φ_rigid | Δφ (z) | Δ stacked (z) "
-        "| Δσ_V² (z) | settle time (paper's) | failed pours | CPU s/tap |",
-        "|---|---:|---:|---:|---:|---|---|---|---|---|---:|---:|",
+        "| setting | against | H | μ | Γ | pours (paired) | φ_rigid | Δφ (z) | Δ stacked (z) "
+        "| Δσ_V² (z) | settle time (reference's) | failed pours | CPU s/tap |",
+        "|---|---|---:|---:|---:|---:|---|---|---|---|---|---:|---:|",
     ]
     for r in ablations.itertuples():
+        against = "Box2D, paper's" if r.reference == stats.HARD_PAPER else "LIGGGHTS accurate"
         lines.append(
-            f"| {r.setting} | {r.H:g} | {r.mu:g} | {r.gamma:g} | {r.pours} ({r.paired_pours}) "
+            f"| {r.setting} | {against} | {r.H:g} | {r.mu:g} | {r.gamma:g} "
+            f"| {r.pours} ({r.paired_pours}) "
             f"| {_pm(r.phi_rigid_mean, r.phi_rigid_se)} | {_pm(r.dphi, r.dphi_se)} "
             f"({r.dphi_z:+.2f}) | {_pm(r.dstacked, r.dstacked_se, 2)} ({r.dstacked_z:+.2f}) "
             f"| {_pm(r.dVvar, r.dVvar_se)} ({r.dVvar_z:+.2f}) "
@@ -320,7 +322,7 @@ def hard_vs_soft(
         soft = fill_legacy_scene(soft)
     table = stats.hard_vs_soft(runs, soft, record["base_preset"])
     table["soft_runs"] = soft_source
-    ablations = stats.hard_ablations(runs)
+    ablations = stats.hard_ablations(runs, soft)
     table.to_csv(out / "hard_vs_soft.csv", index=False)
     ablations.to_csv(out / "hard_vs_soft_ablations.csv", index=False)
     cell = _first_cell(record)
