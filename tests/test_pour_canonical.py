@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
-import pytest
 
 from analysis import bowles_ashwin as ba
 from analysis.pour_canonical import PAPER_LAM_CHI, lam_chi_table, pour_fits
