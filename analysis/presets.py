@@ -49,6 +49,18 @@ def preset_table(summary: pd.DataFrame, presets: dict[str, dict[str, Any]]) -> s
     return "\n".join(lines)
 
 
+def setting_presets(study: pd.DataFrame, presets: dict[str, dict[str, Any]]) -> dict[str, str]:
+    """The preset name of each setting of a study table whose E, dt fraction and settling
+    threshold are a preset's (the other settings are left out)."""
+    names = {tuple(p[k] for k in KEYS): name for name, p in presets.items()}
+    pairs = study.drop_duplicates("setting")
+    return {
+        r.setting: names[key]
+        for r in pairs.itertuples()
+        if (key := tuple(getattr(r, k) for k in KEYS)) in names
+    }
+
+
 def pour_table(study: pd.DataFrame, presets: dict[str, dict[str, Any]]) -> str:
     """Markdown table of the many-pour study (`snakemake paired_pours`): per setting and cell
     (H, mu, Gamma), mean phi_rigid with its standard error over independent pours, the paired
