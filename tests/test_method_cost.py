@@ -77,7 +77,7 @@ def hard_tables() -> tuple[pd.DataFrame, pd.DataFrame]:
                 "H": 1.846,
                 "mu": 0.5,
                 "gamma": 10.0,
-                "phi_rigid_mean": 0.63,
+                "phi_rigid_mean": 0.62,
                 "phi_rigid_se": 0.003,
                 "cpu_per_tap": 0.4,
             },
