@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from analysis import pour_canonical
 from analysis import studies as stats
 from tapcolumn.studies.cache import fill_legacy_scene
 from tapcolumn.studies.spec import REPO, STUDIES_DIR
@@ -352,6 +353,38 @@ def hard_vs_soft(
     ]
     lines += ablation_table(ablations).split("\n")
     (out / "hard_vs_soft.md").write_text("\n".join(lines) + "\n")
+
+
+# the paper's Fig. 5 measurement: H = 1.846, N = 24, frictionless
+LAM_CHI_H = 1.846
+LAM_CHI_CHAIN = "Box2D, the paper's settings: one chain of 1000 steady taps"
+LAM_CHI_SOURCES = {
+    ("box2d", stats.HARD_PAPER): "Box2D, the paper's settings: independent pours",
+    ("liggghts", stats.SOFT_ACCURATE): "LIGGGHTS `accurate`: independent pours",
+    ("liggghts", "E1.6e+09_dt0.05"): "LIGGGHTS E = 1.6e9 (stiffest): independent pours",
+}
+
+
+def lam_chi_sources(
+    hard_runs: pd.DataFrame, soft_runs: pd.DataFrame, chain_fits: pd.DataFrame
+) -> pd.DataFrame:
+    """lam_chi at the paper's Fig. 5 scene from every source tapcolumn has: Box2D's 1000-tap
+    steady chains (``chain_fits``, analysis.canonical_fits.fit_table of config/histograms.yaml's
+    run) and the canonical fits of independent pours' rigid volumes (hard_vs_soft's Box2D,
+    paired_pours' LIGGGHTS settings of LAM_CHI_SOURCES). Columns: source, gamma, n, lam_chi,
+    lam_chi_err, p (analysis.pour_canonical.lam_chi_table draws them beside the paper)."""
+    runs = pd.concat([hard_runs, fill_legacy_scene(soft_runs)], ignore_index=True)
+    runs = runs[np.isclose(runs.H, LAM_CHI_H)]
+    fits = pour_canonical.pour_fits(runs, keys=("engine", "setting", "H", "N", "gamma"))
+    pairs = zip(fits.engine, fits.setting, strict=True)
+    fits["source"] = [LAM_CHI_SOURCES.get(pair) for pair in pairs]
+    fits = fits.dropna(subset=["source"])
+    chains = chain_fits[np.isclose(chain_fits.H, LAM_CHI_H)].assign(source=LAM_CHI_CHAIN)
+    order = {s: i for i, s in enumerate([LAM_CHI_CHAIN, *LAM_CHI_SOURCES.values()])}
+    cols = ["source", "gamma", "n", "lam_chi", "lam_chi_err", "p"]
+    table = pd.concat([chains[cols], fits[cols]], ignore_index=True)
+    table["order"] = table.source.map(order)
+    return table.sort_values(["gamma", "order"]).drop(columns="order").reset_index(drop=True)
 
 
 SUMMARIES = {
