@@ -67,8 +67,12 @@ def segment(config_path: Path, scene_name: str, kind: str, instance: int, index:
     """The segment `index` of chain (scene, kind, instance) of the study in `config_path`."""
     config = cfg.load(config_path)
     sc = cfg.scene_by_name(config, scene_name)
-    if instance < 0 or instance >= config["protocol"]["instances"]:
-        raise TapcolumnError(f"--instance = {instance} is out of range for the config")
+    n_instances = protocol.instances(config, sc)
+    if instance < 0 or instance >= n_instances:
+        raise TapcolumnError(
+            f"--instance = {instance} is out of range: scene {sc['name']} has instances "
+            f"0-{n_instances - 1}"
+        )
     try:
         part = protocol.segment_slice(kind, config, index)
     except ValueError as exc:

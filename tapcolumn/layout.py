@@ -85,11 +85,11 @@ class Chain:
 
 
 def chains(config: dict[str, Any]) -> Iterator[Chain]:
-    """Every chain of a validated config, in the order of its scenes."""
+    """Every chain of a validated config, in the order of its scenes (each its own instances)."""
     for sc in config["scenes"]:
         for kind in protocol.chain_kinds(config, sc):
             n = protocol.n_segments(kind, config)
-            for instance in range(config["protocol"]["instances"]):
+            for instance in range(protocol.instances(config, sc)):
                 yield Chain(sc["name"], kind, instance, n)
 
 

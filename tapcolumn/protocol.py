@@ -1,6 +1,7 @@
 """Tap schedules of the paper's protocols and their split into engine segments.
 
-A chain is one scene x instance x kind ("ramp", or "steady-G<Gamma>"), a fixed sequence of taps;
+A chain is one scene x instance x kind ("ramp", or "steady-G<Gamma>"), a fixed sequence of taps
+(instances 0 .. `instances(config, scene)` - 1, each seeded by `chain_seed` alone);
 a segment is the slice of `taps_per_job` taps one engine process runs. Everything here is a pure
 function of the config, so any job can recompute its slice of the schedule.
 """
@@ -90,6 +91,12 @@ def chain_kinds(config: dict[str, Any], scene: dict[str, Any]) -> list[str]:
     if round(scene["H"], 6) in widths:
         kinds += [steady_kind(g) for g in config["steady"]["gammas"]]
     return kinds
+
+
+def instances(config: dict[str, Any], scene: dict[str, Any]) -> int:
+    """Independent chains of each kind of a scene: its own `instances`, else protocol.instances."""
+    # int(): the schema's integer admits 2.0, which range() does not
+    return int(scene.get("instances", config["protocol"]["instances"]))
 
 
 def chain_seed(base: int, scene_name: str, instance: int, kind: str) -> int:

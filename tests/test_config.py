@@ -9,7 +9,9 @@ from pathlib import Path
 import pytest
 import yaml
 
+from tapcolumn import chain, layout, protocol
 from tapcolumn import config as cfg
+from tapcolumn.errors import TapcolumnError
 
 REPO = Path(__file__).resolve().parent.parent
 GOOD = {"scenes": [{"H": 1.5, "mu": 0.5}]}
@@ -59,7 +61,12 @@ def test_malformed_yaml_names_the_file_and_line(tmp_path):
 
 
 def test_shipped_configs_are_valid():
-    for name in ("config.yaml", "config/smoke.yaml", "config/paper.yaml"):
+    for name in (
+        "config.yaml",
+        "config/smoke.yaml",
+        "config/paper.yaml",
+        "config/reproduction.yaml",
+    ):
         study = cfg.load(REPO / name)
         assert study["scenes"], name
 
@@ -86,3 +93,133 @@ def test_exponents_without_sign_read_as_numbers(tmp_path):
     assert study["scenes"][0]["mu"] == pytest.approx(1e-5)
     assert study["presets"]["mine"]["youngs_modulus"] == pytest.approx(2e7)
     assert {"fast", "standard", "accurate", "mine"} <= set(study["presets"])
+
+
+# --- instances per scene ------------------------------------------------------------------------
+
+SCENES_2 = [{"H": 1.846, "mu": 0.5, "N": 8}, {"H": 1.28, "mu": 0.5, "N": 6}]
+SMALL_PROTOCOL = {
+    "gamma_max": 5.0,
+    "gamma_min": 1.0,
+    "gamma_step": 2.0,
+    "taps_per_step": 2,
+    "taps_averaged": 1,
+    "cycles": 1,
+    "taps_per_job": 4,
+    "instances": 3,
+}
+
+
+@pytest.mark.parametrize(
+    ("scenes", "field", "allowed"),
+    [
+        ([{"H": 1.5, "mu": 0.5, "instances": 0}], "scenes[0].instances = 0", ">= 1"),
+        ([{"H": 1.5, "mu": 0.5, "instances": -2}], "scenes[0].instances = -2", ">= 1"),
+        ([{"H": 1.5, "mu": 0.5, "instances": 2.5}], "scenes[0].instances = 2.5", "integer"),
+        ([{"H": 1.5, "mu": 0.5, "instances": "25"}], "scenes[0].instances = '25'", "integer"),
+        ([{"H": 1.5, "mu": 0.5, "instances": True}], "scenes[0].instances = True", "integer"),
+        (
+            [{"H": 1.5, "mu": 0.5}, {"H": 1.28, "mu": 0.5, "instances": 0}],
+            "scenes[1].instances",
+            ">=",
+        ),
+    ],
+)
+def test_bad_scene_instances_give_one_line_naming_the_scene(tmp_path, scenes, field, allowed):
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump({"scenes": scenes}))
+    with pytest.raises(cfg.ConfigError) as info:
+        cfg.load(path)
+    line = str(info.value)
+    assert "\n" not in line and line.startswith(f"{path}: "), line
+    assert field in line and allowed in line, line
+
+
+def test_bad_scene_instances_from_check_config_exit_2_with_one_line(tmp_path):
+    result = run_check(tmp_path, {"scenes": [{"H": 1.5, "mu": 0.5, "instances": 0}]})
+    assert result.returncode == 2
+    assert result.stderr.strip().endswith(
+        f"{tmp_path / 'bad.yaml'}: scenes[0].instances = 0 is out of range: must be >= 1"
+    )
+    assert len(result.stderr.strip().splitlines()) == 1, result.stderr
+
+
+def test_scene_instances_override_the_protocols_for_that_scene_only():
+    """Scene 0 sets 5 instances, scene 1 keeps protocol.instances = 3; the steady chains of the
+    steady width follow their scene's count too."""
+    study = cfg.validate(
+        {
+            "scenes": [{**SCENES_2[0], "instances": 5}, SCENES_2[1]],
+            "protocol": SMALL_PROTOCOL,
+            "steady": {"widths": [1.846], "gammas": [2.0], "taps": 3, "transient": 1},
+        }
+    )
+    wide, narrow = (s["name"] for s in study["scenes"])
+    got = [(c.scene, c.kind, c.instance, c.n_segments) for c in layout.chains(study)]
+    # ramp 5 -> 1 -> 5 in steps of 2: 3 values per branch, 6 steps x 2 taps = 12 taps, 3 segments
+    want = [(wide, "ramp", i, 3) for i in range(5)] + [(wide, "steady-G2", i, 1) for i in range(5)]
+    want += [(narrow, "ramp", i, 3) for i in range(3)]
+    assert got == want
+    paths = layout.segment_tables(study, Path("results/x"))
+    assert len(paths) == 5 * 3 + 5 * 1 + 3 * 3
+    assert Path(f"results/x/chains/{wide}/ramp/i4/seg2/taps.parquet") in paths
+    assert Path(f"results/x/chains/{narrow}/ramp/i3/seg0/taps.parquet") not in paths
+    # the schema's integer admits 2.0: two chains named i0 and i1, as for 2
+    study = cfg.validate(
+        {"scenes": [{**SCENES_2[0], "instances": 2.0}], "protocol": SMALL_PROTOCOL}
+    )
+    assert [
+        str(layout.chain_dir(Path(), c.scene, c.kind, c.instance)) for c in layout.chains(study)
+    ] == [
+        f"chains/{wide}/ramp/i0",
+        f"chains/{wide}/ramp/i1",
+    ]
+
+
+@pytest.mark.parametrize("name", ["config.yaml", "config/paper.yaml", "config/histograms.yaml"])
+def test_configs_without_the_scene_key_keep_protocol_instances_chains(name):
+    """No scene key: the chains are every scene x kind x range(protocol.instances), each of
+    n_segments segments, in that order, and no snapshot or scene share gains the key (a change
+    of either would re-run every segment of a finished study)."""
+    study = cfg.load(REPO / name)
+    n = study["protocol"]["instances"]
+    want = [
+        (s["name"], kind, i, protocol.n_segments(kind, study))
+        for s in study["scenes"]
+        for kind in protocol.chain_kinds(study, s)
+        for i in range(n)
+    ]
+    assert [(c.scene, c.kind, c.instance, c.n_segments) for c in layout.chains(study)] == want
+    filled = cfg.snapshot(cfg.read_yaml(REPO / name))
+    assert all("instances" not in s for s in filled["scenes"])
+    for s in study["scenes"]:
+        assert "instances" not in cfg.scene_share(filled, s["name"])["scenes"][0]
+
+
+def test_paper_config_keeps_its_documented_segment_count():
+    # docs/cluster.md: 160 ramp chains of 45 segments + 120 steady chains of 2
+    study = cfg.load(REPO / "config" / "paper.yaml")
+    assert len(layout.segment_tables(study, Path("results/paper"))) == 7440
+
+
+def test_an_instance_is_the_same_chain_whatever_the_scenes_count(tmp_path):
+    """Instance k's seed, pour and jittered Gammas do not depend on the scene's instance count;
+    an instance past the count is refused with one line naming the scene's range."""
+    scene = {**SCENES_2[0], "gamma_jitter": 0.1}
+    segments = {}
+    for count in (2, 25):
+        path = tmp_path / f"c{count}.yaml"
+        path.write_text(
+            yaml.safe_dump({"scenes": [{**scene, "instances": count}], "protocol": SMALL_PROTOCOL})
+        )
+        name = cfg.load(path)["scenes"][0]["name"]
+        segments[count] = [chain.segment(path, name, "ramp", i, 1) for i in range(2)]
+    for few, many in zip(segments[2], segments[25], strict=True):
+        assert few.physics == many.physics
+        assert few.schedule.equals(many.schedule)
+    # the comparison can fail: two instances differ in their pour and their jitter
+    assert segments[2][0].physics.pour_positions != segments[2][1].physics.pour_positions
+    assert not segments[2][0].schedule.gamma_applied.equals(segments[2][1].schedule.gamma_applied)
+    chain.segment(tmp_path / "c25.yaml", name, "ramp", 24, 0)
+    with pytest.raises(TapcolumnError, match=r"--instance = 2 is out of range: .* instances 0-1$"):
+        chain.segment(tmp_path / "c2.yaml", name, "ramp", 2, 0)

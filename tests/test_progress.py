@@ -92,6 +92,24 @@ def test_status_command_prints_the_run_and_a_line_per_chain(tmp_path, capsys):
     assert "running seg1 (4/8)" in out[2]
 
 
+def test_status_counts_each_scenes_own_instances(tmp_path, capsys):
+    """smoke.yaml with 3 instances of its frictionless scene: 2 + 6 chains of 18 (ramp) and 7
+    (steady) taps, 100 taps to do, and a line for each chain."""
+    raw = cfg.read_yaml(SMOKE)
+    raw["scenes"][1]["instances"] = 3
+    root = tmp_path / "results" / "smoke"
+    root.mkdir(parents=True)
+    layout.run_config(root).write_text(cfg.dump(cfg.snapshot(raw, source=str(SMOKE))))
+    run = progress.Reader(root).read(time.time())
+    names = [c.name for c in run.chains]
+    assert names == [f"{RAMP_MU05} ramp i0", f"{RAMP_MU05} steady-G5 i0"] + [
+        f"H1.846_N24_mu1e-05 {kind} i{i}" for kind in ("ramp", "steady-G5") for i in range(3)
+    ]
+    assert (run.done, run.total) == (0, 1 * (18 + 7) + 3 * (18 + 7))
+    assert main(["status", "smoke", "--results", str(tmp_path / "results")]) == 0
+    assert len(capsys.readouterr().out.splitlines()) == 2 + 8
+
+
 def test_status_of_a_missing_run_is_one_line_naming_the_file(tmp_path, capsys):
     assert main(["status", "nothing", "--results", str(tmp_path)]) == 2
     err = capsys.readouterr().err

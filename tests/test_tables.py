@@ -15,6 +15,7 @@ import pytest
 import synthetic as syn
 import yaml
 
+from analysis import steps as steps_analysis
 from analysis.figures import figure_reads
 from tapcolumn import cli, layout, tables
 from tapcolumn import config as cfg
@@ -261,3 +262,45 @@ def test_the_default_runs_segments_give_the_in_memory_tables(tmp_path):
     pd.testing.assert_frame_equal(
         pd.read_parquet(out["timings"]), timings.reset_index(drop=True), check_exact=True
     )
+
+
+def test_scene_instances_give_each_scene_its_own_chains_in_the_tables(tmp_path):
+    """1, 2 and 3 (protocol.instances) instances in three scenes: each partition holds one row
+    group per instance of its scene, the steps table that scene's chains' steps, and sigma_V^2
+    (Fig. 6) counts that scene's instances, with no spread from a single one."""
+    counts = {0: 1, 1: 2}  # scene index -> its own instances; scene 2 keeps protocol's 3
+    raw = {**STUDY, "steady": {"widths": []}}
+    raw["scenes"] = [
+        {**s, "instances": counts[i]} if i in counts else s
+        for i, s in enumerate(STUDY["scenes"][:3])
+    ]
+    path = tmp_path / "config.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    config = cfg.load(path)
+    want = {s["name"]: counts.get(i, 3) for i, s in enumerate(config["scenes"])}
+    results = tmp_path / "results" / "oocore"
+    n = syn.write_segment_tables(config, results)
+    out = {name: tmp_path / f"{name}.parquet" for name in layout.TABLES}
+    written = tables.write_run_tables(
+        config,
+        tables.chain_tables(config, results),
+        taps=out["taps"],
+        lists=out["taps_lists"],
+        steps=out["steps"],
+        timings=out["timings"],
+    )
+    # 4 Gamma values down and up, 2 cycles, 9 taps per step: 144 taps per chain
+    assert written.taps == n == 144 * sum(want.values()) and written.chains == 6
+    for f in tables.table_files(out["taps"]):
+        scene = f.relative_to(out["taps"]).parts[1]
+        assert pq.ParquetFile(f).num_row_groups == want[scene], f
+    steps = pd.read_parquet(out["steps"])
+    per_scene = steps.groupby("scene", observed=True)["instance"].agg(["nunique", "size"])
+    assert per_scene["nunique"].to_dict() == want
+    assert per_scene["size"].to_dict() == {k: 16 * v for k, v in want.items()}
+    fluct = steps_analysis.fluctuations(steps)
+    by_scene = fluct.groupby("scene", observed=True)
+    assert by_scene["instances"].unique().map(list).to_dict() == {k: [v] for k, v in want.items()}
+    single = fluct.loc[fluct["instances"] == 1, "V_var_std"]
+    assert len(single) > 0 and single.isna().all()
+    assert fluct.loc[fluct["instances"] > 1, "V_var_std"].notna().all()

@@ -70,7 +70,10 @@ def smoke_run(tmp_path_factory) -> Path:
     return workdir
 
 
-@pytest.mark.parametrize("config", ["config.yaml", "config/smoke.yaml", "config/paper.yaml"])
+@pytest.mark.parametrize(
+    "config",
+    ["config.yaml", "config/smoke.yaml", "config/paper.yaml", "config/reproduction.yaml"],
+)
 def test_dry_run_resolves_the_dag(tmp_path, config):
     proc = snakemake(tmp_path, "-n", "--quiet", "rules", config=REPO / config)
     assert "simulate_segment" in proc.stdout + proc.stderr
@@ -189,6 +192,29 @@ def test_a_configfile_study_is_that_file_plus_the_defaults(tmp_path):
     assert study["steady"]["widths"] == []
     assert len(jobs) == len(layout.segment_tables(study, Path("results") / "default"))
     assert len(jobs) == len(study["scenes"]) and not any("steady-G" in j for j in jobs), jobs
+
+
+def test_scene_instances_plan_exactly_that_scenes_chains(tmp_path):
+    """The smoke study with 3 instances of its frictionless scene: a dry run plans its ramp
+    (2 segments) and steady (1) chains for instances 0-2, and the frictional scene's for
+    instance 0 only (protocol.instances = 1), nothing else."""
+    config = tmp_path / "smoke_instances.yaml"
+    config.write_text(
+        SMOKE.read_text().replace(
+            "- {H: 1.846, mu: 1.0e-5}", "- {H: 1.846, mu: 1.0e-5, instances: 3}"
+        )
+    )
+    assert config.read_text() != SMOKE.read_text()
+    jobs = planned_segments(tmp_path, config)
+    want = [
+        f"scene={scene}, kind={kind}, instance={i}, segment={s}"
+        for scene, instances in (("H1.846_N24_mu0.5", 1), ("H1.846_N24_mu1e-05", 3))
+        for kind, segments in (("ramp", 2), ("steady-G5", 1))
+        for i in range(instances)
+        for s in range(segments)
+    ]
+    assert sorted(jobs) == sorted(want), jobs
+    assert len(want) == 1 * 3 + 3 * 3
 
 
 def test_editing_a_scene_reruns_only_that_scenes_segments(smoke_run, tmp_path):

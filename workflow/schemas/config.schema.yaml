@@ -195,7 +195,7 @@ properties:
         minimum: 1
         default: 3
       instances:
-        description: Independent replicas of every chain (paper 20 for error bars); instances differ in the initial pour.
+        description: Independent replicas of every chain (paper 20 for error bars); instances differ in the initial pour. A scene's own `instances` overrides it for that scene.
         type: integer
         minimum: 1
         default: 1
@@ -368,6 +368,15 @@ $defs:
         description: Friction coefficient of the disks on the side walls and the base (default - the scene's mu). A knob for ablations such as frictionless walls with frictional disks; frictional scenes only.
         type: number
         minimum: 0
+      instances:
+        description: >
+          Independent replicas of each of this scene's chains (ramp and steady); overrides
+          protocol.instances for this scene. Instance k has the same seed whatever the count
+          (protocol.chain_seed of seed, scene, k and kind), so it is the same chain in a study of
+          2 or of 25 instances. The count is part of the scene's share of the config, so changing
+          it re-runs that scene's segments (to the same taps) and no other scene's.
+        type: integer
+        minimum: 1
       gamma_jitter:
         description: Relative tap-to-tap jitter eps of the intensity, Gamma (1 + eps xi) with xi ~ N(0, 1); 0 disables it.
         type: number

@@ -1,0 +1,50 @@
+# The reproduction of issue 19, from the design of docs/reproduction.md: the eight scenes of the
+# paper on an annealed ramp Gamma 20 -> 1.25 -> 20 in steps of 1.25 (16 values per branch, the
+# bottom and top values tapped once per branch), 2 cycles, 3 taps per step of which the last is
+# kept: about one independent sample of phi per instance, branch and cycle. The information is
+# in independent pours, so the instances are set per scene from the spread of phi over pours:
+# 25 at H = 1.846, 2 at H = 1.28; H = 1.78 and 1.48 are provisional until the first piece of the
+# study has measured their spreads. Fig. 5's steady states come from pours too (200 x 7 taps),
+# which the chains cannot express yet: they are off here (config/histograms.yaml is the paper's
+# own 1000-tap chain). Totals: docs/reproduction.md, "The budget". The Box2D run of the same
+# design:
+#   snakemake --configfile config/reproduction.yaml --config engine=box2d run=reproduction_box2d
+run: reproduction
+engine: liggghts
+preset: accurate
+
+material:
+  restitution: 0.058
+  poisson_ratio: 0.3
+  total_mass: 24.0
+
+scenes:
+  - {H: 1.28, mu: 0.5, instances: 2}
+  - {H: 1.28, mu: 1.0e-5, instances: 2}
+  - {H: 1.48, mu: 0.5, instances: 8} # provisional
+  - {H: 1.48, mu: 1.0e-5, instances: 8} # provisional
+  - {H: 1.78, mu: 0.5, instances: 25} # provisional
+  - {H: 1.78, mu: 1.0e-5, instances: 25} # provisional
+  - {H: 1.846, mu: 0.5, instances: 25}
+  - {H: 1.846, mu: 1.0e-5, instances: 25}
+
+protocol:
+  gamma_max: 20.0
+  gamma_min: 1.25
+  gamma_step: 1.25
+  taps_per_step: 3
+  taps_averaged: 1
+  cycles: 2
+  # every scene sets its own instances
+  seed: 1
+  # 4 Gamma steps per job (16 segments per chain, each within one branch of one cycle): about
+  # 20 s of engine at the accurate preset, against a few seconds of job start-up
+  taps_per_job: 12
+
+# what a segment keeps: its rows, restart and gzipped log, not the per-tap settled dumps (the
+# taps table holds the settled positions)
+outputs:
+  settled_dumps: false
+
+steady:
+  widths: []
