@@ -37,8 +37,9 @@ protocol:
   cycles: 2
   # every scene sets its own instances
   seed: 1
-  # 4 Gamma steps per job (16 segments per chain, each within one branch of one cycle): about
-  # 20 s of engine at the accurate preset, against a few seconds of job start-up
+  # 4 Gamma steps per job (16 segments per chain, each within one branch of one cycle): 6-44 s
+  # of engine at the accurate preset (tapcolumn.resources, 23 s on average), against a few
+  # seconds of job start-up
   taps_per_job: 12
 
 # what a segment keeps: its rows, restart and gzipped log, not the per-tap settled dumps (the
