@@ -67,12 +67,10 @@ def segment(config_path: Path, scene_name: str, kind: str, instance: int, index:
     """The segment `index` of chain (scene, kind, instance) of the study in `config_path`."""
     config = cfg.load(config_path)
     sc = cfg.scene_by_name(config, scene_name)
-    n_instances = protocol.instances(config, sc)
-    if instance < 0 or instance >= n_instances:
-        raise TapcolumnError(
-            f"--instance = {instance} is out of range: scene {sc['name']} has instances "
-            f"0-{n_instances - 1}"
-        )
+    # no upper bound: a segment reads its scene's share, which has no instance count (instance
+    # k is the same chain whatever the count; the workflow asks for the ones it has)
+    if instance < 0:
+        raise TapcolumnError(f"--instance = {instance} is out of range: must be >= 0")
     try:
         part = protocol.segment_slice(kind, config, index)
     except ValueError as exc:

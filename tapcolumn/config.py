@@ -268,8 +268,9 @@ def scene_share(filled: dict[str, Any], name: str) -> dict[str, Any]:
 
     Only that scene, the steady widths that are its own, the preset it runs with, and the box2d
     section when box2d is the engine; the analysis section (tables only) is left to its
-    defaults. Editing another scene leaves it unchanged, so Snakemake re-runs only the segments
-    of the scene that changed.
+    defaults, and the instance counts are left out (they choose chains, not their physics).
+    Editing another scene leaves it unchanged, so Snakemake re-runs only the segments of the
+    scene that changed.
     """
     study = validate(copy.deepcopy(filled))
     index = next((i for i, s in enumerate(study["scenes"]) if s["name"] == name), None)
@@ -290,7 +291,10 @@ def scene_share(filled: dict[str, Any], name: str) -> dict[str, Any]:
             share[key] = copy.deepcopy(filled[key])
     if filled.get("engine") == "box2d":  # the deck engines' segments do not read it
         share["box2d"] = copy.deepcopy(filled.get("box2d", {}))
-    share["scenes"] = [copy.deepcopy(scene)]
+    # how many instances a scene has is the workflow's business: instance k is the same chain
+    # whatever the count, so adding instances adds chains and re-runs none
+    share["protocol"].pop("instances", None)
+    share["scenes"] = [{k: v for k, v in scene.items() if k != "instances"}]
     share["presets"] = {preset: study["presets"][preset]}
     share["steady"]["widths"] = [w for w in filled["steady"]["widths"] if round(w, 6) == width]
     return share

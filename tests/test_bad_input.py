@@ -272,7 +272,7 @@ SEGMENT_CONFIG = {
     ("flags", "expected"),
     [
         (["--scene", "H1.5_N8_mu0.5"], "no scene named 'H1.5_N8_mu0.5'"),
-        (["--instance", "1"], "--instance = 1 is out of range"),
+        (["--instance", "-1"], "--instance = -1 is out of range: must be >= 0"),
         (["--kind", "sideways"], "unknown chain kind 'sideways'"),
         (["--segment", "1"], "--restart is required for every segment after the first"),
     ],

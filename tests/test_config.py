@@ -203,8 +203,9 @@ def test_paper_config_keeps_its_documented_segment_count():
 
 
 def test_an_instance_is_the_same_chain_whatever_the_scenes_count(tmp_path):
-    """Instance k's seed, pour and jittered Gammas do not depend on the scene's instance count;
-    an instance past the count is refused with one line naming the scene's range."""
+    """Instance k's seed, pour and jittered Gammas do not depend on the scene's instance count,
+    nor does the scene's share (so adding instances re-runs nothing); a negative instance is
+    refused with one line."""
     scene = {**SCENES_2[0], "gamma_jitter": 0.1}
     segments = {}
     for count in (2, 25):
@@ -220,6 +221,11 @@ def test_an_instance_is_the_same_chain_whatever_the_scenes_count(tmp_path):
     # the comparison can fail: two instances differ in their pour and their jitter
     assert segments[2][0].physics.pour_positions != segments[2][1].physics.pour_positions
     assert not segments[2][0].schedule.gamma_applied.equals(segments[2][1].schedule.gamma_applied)
-    chain.segment(tmp_path / "c25.yaml", name, "ramp", 24, 0)
-    with pytest.raises(TapcolumnError, match=r"--instance = 2 is out of range: .* instances 0-1$"):
-        chain.segment(tmp_path / "c2.yaml", name, "ramp", 2, 0)
+    # the count is not in the scene's share: growing it re-runs no finished segment
+    shares = {
+        count: cfg.scene_share(cfg.snapshot(cfg.read_yaml(tmp_path / f"c{count}.yaml")), name)
+        for count in (2, 25)
+    }
+    assert shares[2] == shares[25] and "instances" not in shares[2]["protocol"]
+    with pytest.raises(TapcolumnError, match=r"^--instance = -1 is out of range: must be >= 0$"):
+        chain.segment(tmp_path / "c2.yaml", name, "ramp", -1, 0)
