@@ -205,3 +205,28 @@ studies:
     # a variant that never comes to rest fails its pours; they are counted, not fatal
     failures: {allowed: 40}
     resources: {runtime: 240}
+
+  # Lever 1 of issue 17 (faster taps at unchanged accuracy): paired_pours' LIGGGHTS accurate
+  # setting (E4e+08_dt0.05) with the time step chosen for each cell's own Gamma instead of
+  # Gamma_max = 20 (the workflow's `time_step: segment`), on the same seeds and as many pours per
+  # cell as paired_pours ran for that setting (data/studies/paired_pours_runs.csv), so the two
+  # compare pour by pour. Not part of `snakemake studies`: its target is
+  # results/studies/own_time_step/runs.csv.
+  own_time_step:
+    description: >
+      LIGGGHTS accurate (E = 4e8, dt = 0.05 t_c) with dt from the cell's own Gamma, on
+      paired_pours' pours (a fresh pour, 2 transient taps, the third kept), to compare with its
+      E4e+08_dt0.05 setting (dt from Gamma = 20) pour by pour: mean phi_rigid and CPU per tap.
+    taps: 3
+    transient: 2
+    settings:
+      E4e+08_dt0.05_own: {youngs_modulus: 4.0e+8, gamma_max: own}
+    cells:
+      - {H: 1.846, mu: 0.5, gamma: 3.0, pours: {count: 280}}
+      - {H: 1.846, mu: 0.5, gamma: 10.0, pours: {count: 180}}
+      - {H: 1.846, mu: 1.0e-5, gamma: 3.0, pours: {count: 200}}
+      - {H: 1.846, mu: 1.0e-5, gamma: 10.0, pours: {count: 180}}
+      - {H: 1.28, mu: [0.5, 1.0e-5], gamma: [3.0, 10.0]}
+    pours: {first_seed: 1001, count: 20}
+    failures: {allowed: 1000}
+    resources: {runtime: 720}

@@ -74,8 +74,11 @@ def segment(config_path: Path, scene_name: str, kind: str, instance: int, index:
     except ValueError as exc:
         raise TapcolumnError(str(exc)) from None
     seed = protocol.chain_seed(config["protocol"]["seed"], sc["name"], instance, kind)
-    physics = scene.deck_physics(sc, config, seed=seed)
     gammas = jittered(
         part.gamma_nominal.tolist(), sc.get("gamma_jitter", 0.0), seed * 1000003 + index
+    )
+    # time_step segment: dt for the taps this segment applies, not for the config's hardest
+    physics = scene.deck_physics(
+        sc, config, seed=seed, gamma_max=scene.time_step_gamma(config, gammas)
     )
     return Segment(config, sc, kind, instance, index, physics, part.assign(gamma_applied=gammas))

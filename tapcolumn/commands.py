@@ -187,8 +187,9 @@ def _tap(args: argparse.Namespace) -> int:
         config,
         seed=args.seed,
         preset_name=args.preset,
-        # the time step of the config's workflow runs, so a `tap` reproduces them
-        gamma_max=max(scene.gamma_ceiling(config), args.gamma),
+        # the time step of the config's workflow runs, so a `tap` reproduces them (its
+        # ceiling, or with time_step segment a segment of taps at this Gamma)
+        gamma_max=max(scene.time_step_gamma(config, [args.gamma]), args.gamma),
         dt=args.dt,
     )
     engine = args.engine or config["engine"]
@@ -219,7 +220,12 @@ def render_all(config: dict[str, Any], out: Path) -> dict[Path, str]:
 
     files: dict[Path, str] = {}
     for sc in config["scenes"]:
-        physics = scene.deck_physics(sc, config, seed=config["protocol"]["seed"])
+        physics = scene.deck_physics(
+            sc,
+            config,
+            seed=config["protocol"]["seed"],
+            gamma_max=scene.time_step_gamma(config, DEMO_GAMMAS),
+        )
         files[out / sc["name"] / "in.tap"] = render.render_deck(physics, engine=config["engine"])
         files[out / sc["name"] / "gammas.txt"] = "".join(f"{g:g}\n" for g in DEMO_GAMMAS)
     return files
@@ -384,8 +390,14 @@ def _movie(args: argparse.Namespace) -> int:
         raise TapcolumnError(f"--every = {args.every} is out of range: must be >= 0")
     config = cfg.load(args.config)
     sc = cfg.scene_by_name(config, args.scene)
-    # the config's time step (its Gamma ceiling), as the chain the restart comes from used
-    physics = scene.deck_physics(sc, config, seed=config["protocol"]["seed"])
+    # the config's time step: its Gamma ceiling, or with time_step segment this one tap's
+    # Gamma (the deck sets dt after reading the restart, whatever dt the chain ran at)
+    physics = scene.deck_physics(
+        sc,
+        config,
+        seed=config["protocol"]["seed"],
+        gamma_max=scene.time_step_gamma(config, [args.gamma]),
+    )
     every = args.every or movie_every(physics, args.gamma)
     table = run_segment(
         physics,

@@ -283,9 +283,13 @@ def scene_share(filled: dict[str, Any], name: str) -> dict[str, Any]:
         for key in ("run", "engine", "preset", "material", "protocol", "steady", "outputs")
         if key in filled
     }
-    # how the engine runs only when not the default: shares written before the knob existed
-    # stay as they were, so adding it re-runs no finished segment
-    for key, default in (("engine_driver", "process"), ("driver_levers", [])):
+    # how the engine runs and which Gamma sets dt only when not the default: shares written
+    # before the knob existed stay as they were, so adding it re-runs no finished segment
+    for key, default in (
+        ("engine_driver", "process"),
+        ("driver_levers", []),
+        ("time_step", "ceiling"),
+    ):
         if filled.get(key, default) != default:
             share[key] = copy.deepcopy(filled[key])
     if filled.get("engine") == "box2d":  # the deck engines' segments do not read it

@@ -50,6 +50,20 @@ def gamma_ceiling(config: dict[str, Any]) -> float:
     return max([proto["gamma_max"], *steady])
 
 
+def time_step_gamma(config: dict[str, Any], gammas: Sequence[float]) -> float:
+    """The Gamma a segment applying `gammas` chooses its time step for (config `time_step`).
+
+    `ceiling`: the config's largest Gamma, so every segment of a scene has one dt; `segment`:
+    the largest of `gammas` (jittered values), so a gentle segment is not stepped at the
+    collision time of the hardest impact of the study.
+    """
+    if config.get("time_step", "ceiling") == "ceiling":
+        return gamma_ceiling(config)
+    if len(gammas) == 0:
+        raise TapcolumnError("time_step = segment: the segment has no taps to choose dt for")
+    return max(float(g) for g in gammas)
+
+
 def pour_positions(h: float, n: int, seed: int) -> tuple[tuple[float, float], ...]:
     """Loose initial stack: disk i at height 0.5 + 1.1 i with x uniform in the channel.
 

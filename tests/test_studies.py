@@ -69,6 +69,7 @@ def test_default_studies_expand_to_their_cells():
         "cost_vs_n": 8,
         "engine_speed": 3 * 6,
         "hard_vs_soft": 8 + 9 * 4,  # the paper's Box2D in every cell, 9 ablations at 1.846
+        "own_time_step": 8,  # paired_pours' accurate setting with dt from the cell's Gamma
     }
     hard = studies["hard_vs_soft"]
     plans = {(c.setting, c.cell[:6]): c.pours.count for c in hard.cells}
@@ -80,6 +81,31 @@ def test_default_studies_expand_to_their_cells():
     accurate = studies["paired_pours"].cell("E4e+08_dt0.05", "H1.28_mu1e-05_G10")
     assert accurate.preset["youngs_modulus"] == 4e8 and accurate.preset["dt_fraction"] == 0.05
     assert accurate.pours.adaptive and accurate.pours.target_sem == 0.002
+    # the recheck: the same setting and seeds, as many pours as paired_pours ran per cell
+    own = {c.cell: c for c in studies["own_time_step"].cells}
+    stored = pd.read_csv(DATA / "paired_pours_runs.csv")
+    ran = stored[stored.setting == "E4e+08_dt0.05"].groupby("cell").seed.agg(["size", "min"])
+    assert {c: o.pours.count for c, o in own.items()} == ran["size"].to_dict()
+    assert (ran["min"] == 1001).all() and {o.pours.first_seed for o in own.values()} == {1001}
+    for name, o in own.items():
+        soft = studies["paired_pours"].cell("E4e+08_dt0.05", name)
+        assert o.gamma_own and o.gamma_max == o.knobs["gamma"]
+        assert (o.preset, o.knobs, o.taps, o.transient) == (
+            soft.preset,
+            soft.knobs,
+            soft.taps,
+            soft.transient,
+        )
+
+
+@pytest.mark.parametrize("name", ["paired_pours", "hard_vs_soft", "cross_engine"])
+def test_stored_runs_carry_the_fingerprints_of_todays_cells(name):
+    """A new study key (box2d, gamma_max own, ...) leaves the cells that do not use it with the
+    fingerprint their stored pours were cached under, so no finished pour is refused or rerun."""
+    stored = pd.read_csv(DATA / f"{name}_runs.csv")
+    study = spec.load()[name]
+    for (setting, cell), prints in stored.groupby(["setting", "cell"]).fingerprint:
+        assert study.cell(setting, cell).fingerprint() in set(prints), (setting, cell)
 
 
 def test_grid_is_the_product_and_names_are_stable():
@@ -114,6 +140,9 @@ def test_fingerprint_follows_the_physics_not_the_plan():
         ({"settings": {"a": {"H": 1.5}}}, "knob 'H' is also a cell knob"),
         ({"settings": {"a": {"preset": "turbo"}}}, "preset = 'turbo' is not a preset"),
         ({"settings": {"a": {"youngs": 1e7}}}, "studies.s.settings.a"),
+        ({"gamma_max": "mine"}, "studies.s.gamma_max = 'mine'"),
+        ({"gamma_max": 0.0}, "studies.s.gamma_max = 0.0"),
+        ({"settings": {"a": {"gamma_max": "cell"}}}, "studies.s.settings.a.gamma_max = 'cell'"),
     ],
 )
 def test_bad_study_is_one_line_naming_the_field(overrides, message):
@@ -488,6 +517,36 @@ def test_box2d_knob_is_merged_fingerprinted_and_engine_bound():
     bad = raw_study(settings={"x": {"engine": "box2d", "box2d": {"iterations": 3}}})
     with pytest.raises(StudyError, match="box2d"):
         spec.validate(bad)
+
+
+def test_own_gamma_max_takes_dt_from_the_cells_gamma_and_keeps_other_cells_keys():
+    """`gamma_max: own` (a setting's or the study's) gives each cell the dt of its own Gamma
+    (jittered: the pour's largest tap), larger than Gamma_max = 20's at Gamma = 3 by
+    (42 / 8)^(1/5); its fingerprint differs from the fixed gamma_max's, and a cell without it
+    has the spec text and fingerprint it had before the key existed (no gamma_own in either)."""
+    settings = {"soft": {"youngs_modulus": 1e7}, "own": {"youngs_modulus": 1e7, "gamma_max": "own"}}
+    cells = {(c.setting, c.cell): c for c in spec.validate(raw_study(settings=settings))["s"].cells}
+    fixed, own = cells["soft", "H1.846_mu0.5_G3"], cells["own", "H1.846_mu0.5_G3"]
+    assert (fixed.gamma_max, fixed.gamma_own) == (20.0, False)
+    assert (own.gamma_max, own.gamma_own) == (3.0, True)
+    assert cells["own", "H1.846_mu0.5_G10"].gamma_max == 10.0
+    assert "gamma_own" not in fixed.to_dict() and own.to_dict()["gamma_own"] is True
+    assert spec.CellSpec.from_dict(own.to_dict()) == own
+    assert spec.CellSpec.from_dict(fixed.to_dict()) == fixed
+    assert fixed.fingerprint() == one_cell().fingerprint() != own.fingerprint()
+    # the same physics as a fixed gamma_max of the cell's Gamma, told apart by the flag
+    three = spec.validate(raw_study(gamma_max=3.0))["s"].cells[0]
+    assert own.fingerprint() != three.fingerprint()
+    dt_own, dt_fixed = run.deck_parameters(own, 11).dt, run.deck_parameters(fixed, 11).dt
+    assert dt_own == run.deck_parameters(three, 11).dt
+    assert dt_own / dt_fixed == pytest.approx((42.0 / 8.0) ** 0.2, rel=1e-5)
+    # the study's own gamma_max, with jitter: dt for the pour's largest tap
+    jitter = raw_study(gamma_max="own", defaults={"gamma_jitter": 0.3})
+    cell = spec.validate(jitter)["s"].cells[0]
+    top = max(run.tap_intensities(cell, 11))
+    assert top != 3.0 and cell.gamma_max == 3.0
+    params = run.deck_parameters(cell, 11)
+    assert params.impact_speed == contact.largest_impact_speed(top, params.gravity)
 
 
 # --- the runner seam, without an engine ------------------------------------------------------

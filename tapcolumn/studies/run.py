@@ -75,8 +75,10 @@ def study_config(spec: CellSpec) -> dict[str, Any]:
 def deck_parameters(spec: CellSpec, seed: int) -> DeckPhysics:
     """Deck physics of pour `seed` of spec (the pour's disk positions follow from the seed)."""
     config = study_config(spec)
+    # gamma_max own: as a workflow segment under time_step segment, dt for the pour's own taps
+    gamma_max = max(tap_intensities(spec, seed)) if spec.gamma_own else spec.gamma_max
     params = scene.deck_physics(
-        config["scenes"][0], config, seed=seed, preset_name="study", gamma_max=spec.gamma_max
+        config["scenes"][0], config, seed=seed, preset_name="study", gamma_max=gamma_max
     )
     if "wall_mu" in spec.knobs and params.wall_mu != spec.knobs["wall_mu"]:
         raise StudyError(

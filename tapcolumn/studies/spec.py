@@ -29,7 +29,8 @@ SCHEMA_PATH = REPO / "workflow" / "schemas" / "studies.schema.yaml"
 DEFAULT_PATH = REPO / "config" / "studies.yaml"
 STUDIES_DIR = "results/studies"
 # the keys a setting may carry besides knobs
-SETTING_KEYS = ("pours", "only")
+SETTING_KEYS = ("pours", "only", "gamma_max")
+OWN_GAMMA = "own"  # gamma_max: the time step from each cell's own Gamma
 # the short labels of knobs in cell and setting names (others keep their own name)
 LABELS = {"gamma": "G", "gamma_jitter": "eps", "disk_mass": "m", "youngs_modulus": "E"}
 NAME_ORDER = ("H", "N", "mu", "gamma")  # a cell's name starts with these knobs, in this order
@@ -87,6 +88,10 @@ class CellSpec:
     # engine box2d: its solver choices, the base config's box2d section with the knob's keys
     # over it ({} for the deck engines)
     box2d: dict[str, Any] = field(default_factory=dict)
+    # gamma_max own: dt from the largest of each pour's own taps (gamma_max holds the cell's
+    # nominal Gamma); absent from the spec's text and fingerprint when off, so the cells of
+    # studies written before it keep theirs
+    gamma_own: bool = False
 
     def fingerprint(self) -> str:
         """Hash of everything a pour's result depends on besides its seed (not the pour plan):
@@ -101,6 +106,8 @@ class CellSpec:
         }
         if self.box2d:  # only box2d cells have one: the deck engines' fingerprints are unchanged
             physics["box2d"] = self.box2d
+        if self.gamma_own:  # with jitter, dt differs pour by pour from a fixed gamma_max's
+            physics["gamma_own"] = True
         text = json.dumps(physics, sort_keys=True, default=float)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -108,7 +115,10 @@ class CellSpec:
         return f"study {self.study}, setting {self.setting}, cell {self.cell}"
 
     def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
+        data = asdict(self)
+        if not self.gamma_own:
+            del data["gamma_own"]
+        return data
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> CellSpec:
@@ -312,6 +322,8 @@ def build_study(
                     f"{source}: {where}: cell {cell_name} of setting {setting} has no knob "
                     f"{missing[0]!r} (set it in defaults, the setting or the cells)"
                 )
+            gamma_max = entry.get("gamma_max", raw["gamma_max"])
+            own = gamma_max == OWN_GAMMA
             specs.append(
                 CellSpec(
                     study=name,
@@ -320,13 +332,14 @@ def build_study(
                     knobs={**merged, **cell},
                     preset=preset,
                     material=dict(base["material"]),
-                    gamma_max=float(raw["gamma_max"]),
+                    gamma_max=float({**merged, **cell}["gamma"] if own else gamma_max),
                     taps=raw["taps"],
                     transient=raw["transient"],
                     pours=plan,
                     failures=Failures(**raw["failures"]),
                     keep_failed=raw["keep_failed"],
                     box2d=dict(solver),
+                    gamma_own=own,
                 )
             )
     if len(set(names)) != len(names):
@@ -427,7 +440,7 @@ def single_cell(
     knobs: Mapping[str, Any],
     taps: int,
     transient: int = 0,
-    gamma_max: float = 20.0,
+    gamma_max: float | str = 20.0,
     base_config: str | Path = "config.yaml",
     name: str = "adhoc",
 ) -> CellSpec:

@@ -104,6 +104,18 @@ properties:
     description: Name of the accuracy preset (a key of `presets`) used by every scene.
     type: string
     default: fast
+  time_step:
+    description: >
+      Which Gamma a deck engine segment's time step (dt_fraction x the Hertz collision time at
+      the largest impact speed) is chosen for: `ceiling`, the config's largest Gamma (protocol
+      gamma_max and the steady gammas) for every segment, so all segments of a scene step alike;
+      or `segment`, the largest Gamma that segment applies (jitter included), so a low-Gamma
+      segment takes the longer steps its softer impacts allow (t_c ~ v^(-1/5)). The engine's
+      restitution input and the settle and sleep check counts follow each segment's dt; a chain
+      continues from the previous segment's restart at its own dt. box2d ignores it.
+    type: string
+    enum: [ceiling, segment]
+    default: ceiling
   material:
     description: Disk material shared by all scenes unless a scene overrides it.
     type: object

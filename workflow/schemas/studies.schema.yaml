@@ -36,9 +36,10 @@ $defs:
       gamma_max:
         description: >
           Largest Gamma the time step is chosen for (the deck's dt is dt_fraction x the Hertz
-          collision time at this impact speed); 20 is the production ramp's. Taps above it are refused.
-        type: number
-        exclusiveMinimum: 0
+          collision time at this impact speed); 20 is the production ramp's. Taps above it are
+          refused. `own`: each cell's own Gamma (the largest of a pour's jittered taps), as a
+          workflow segment under the config's `time_step: segment`. A setting may override it.
+        $ref: "#/$defs/gamma_max"
         default: 20.0
       taps:
         description: Taps per pour, the transient included.
@@ -136,12 +137,23 @@ $defs:
       pours:
         description: Overrides of the study's pour plan for this setting (e.g. a smaller max).
         type: object
+      gamma_max:
+        description: >
+          The study's gamma_max for this setting's cells: a number, or `own` (dt from each cell's
+          own Gamma).
+        $ref: "#/$defs/gamma_max"
       only:
         description: Restricts the setting to the cells whose knobs take one of these values.
         type: object
         additionalProperties:
           type: array
           minItems: 1
+
+  gamma_max:
+    description: A Gamma > 0, or `own` (each cell's own Gamma).
+    oneOf:
+      - {type: number, exclusiveMinimum: 0}
+      - {type: string, enum: [own]}
 
   pours:
     description: >
