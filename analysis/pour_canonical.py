@@ -44,6 +44,8 @@ def pour_fits(
 def _fit(lam: float, err: float, n: float, p: float) -> str:
     if not np.isfinite(lam):
         return "-"
+    if lam == 0.0:  # the ML estimate of a sample in one state: no temperature to fit
+        return f"0: one packing ({int(n)})"
     test = f", p = {p:.2g}" if np.isfinite(p) else ""
     return f"{lam:.3f} ± {err:.3f} ({int(n)}{test})"
 

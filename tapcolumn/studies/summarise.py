@@ -357,7 +357,11 @@ def hard_vs_soft(
 
 # the paper's Fig. 5 measurement: H = 1.846, N = 24, frictionless
 LAM_CHI_H = 1.846
-LAM_CHI_CHAIN = "Box2D, the paper's settings: one chain of 1000 steady taps"
+# config/histograms.yaml's runs (`--config engine=... run=...`): the paper's own measurement
+LAM_CHI_CHAINS = {
+    "histograms_box2d": "Box2D, the paper's settings: one chain of 1000 steady taps",
+    "histograms_liggghts": "LIGGGHTS `accurate`: one chain of 1000 steady taps",
+}
 LAM_CHI_SOURCES = {
     ("box2d", stats.HARD_PAPER): "Box2D, the paper's settings: independent pours",
     ("liggghts", stats.SOFT_ACCURATE): "LIGGGHTS `accurate`: independent pours",
@@ -368,10 +372,11 @@ LAM_CHI_SOURCES = {
 def lam_chi_sources(
     hard_runs: pd.DataFrame, soft_runs: pd.DataFrame, chain_fits: pd.DataFrame
 ) -> pd.DataFrame:
-    """lam_chi at the paper's Fig. 5 scene from every source tapcolumn has: Box2D's 1000-tap
-    steady chains (``chain_fits``, analysis.canonical_fits.fit_table of config/histograms.yaml's
-    run) and the canonical fits of independent pours' rigid volumes (hard_vs_soft's Box2D,
-    paired_pours' LIGGGHTS settings of LAM_CHI_SOURCES). Columns: source, gamma, n, lam_chi,
+    """lam_chi at the paper's Fig. 5 scene from every source tapcolumn has: the 1000-tap steady
+    chains of both methods (``chain_fits``, analysis.canonical_fits.fit_table of the runs of
+    config/histograms.yaml named in LAM_CHI_CHAINS) and the canonical fits of independent
+    pours' rigid volumes (hard_vs_soft's Box2D, paired_pours' LIGGGHTS settings of
+    LAM_CHI_SOURCES). Columns: source, gamma, n, lam_chi,
     lam_chi_err, p (analysis.pour_canonical.lam_chi_table draws them beside the paper)."""
     runs = pd.concat([hard_runs, fill_legacy_scene(soft_runs)], ignore_index=True)
     runs = runs[np.isclose(runs.H, LAM_CHI_H)]
@@ -379,8 +384,10 @@ def lam_chi_sources(
     pairs = zip(fits.engine, fits.setting, strict=True)
     fits["source"] = [LAM_CHI_SOURCES.get(pair) for pair in pairs]
     fits = fits.dropna(subset=["source"])
-    chains = chain_fits[np.isclose(chain_fits.H, LAM_CHI_H)].assign(source=LAM_CHI_CHAIN)
-    order = {s: i for i, s in enumerate([LAM_CHI_CHAIN, *LAM_CHI_SOURCES.values()])}
+    chains = chain_fits[np.isclose(chain_fits.H, LAM_CHI_H) & chain_fits.run.isin(LAM_CHI_CHAINS)]
+    chains = chains.assign(source=chains.run.map(LAM_CHI_CHAINS))
+    sources = [*LAM_CHI_CHAINS.values(), *LAM_CHI_SOURCES.values()]
+    order = {s: i for i, s in enumerate(sources)}
     cols = ["source", "gamma", "n", "lam_chi", "lam_chi_err", "p"]
     table = pd.concat([chains[cols], fits[cols]], ignore_index=True)
     table["order"] = table.source.map(order)
