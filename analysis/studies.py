@@ -19,7 +19,7 @@ settings by name, so a summary does not depend on the order the pours ran in.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 
 import numpy as np
 import pandas as pd
@@ -92,13 +92,15 @@ def cell_summary(
     rng: np.random.Generator,
     n_boot: int = N_BOOT,
     value: str = "phi_rigid_mean",
+    outside_sweep: Collection[str] = (),
 ) -> list[dict]:
     """Rows of one cell: each setting's mean of `value` over its pours, the paired comparison
-    with the stiffest setting of the sweep (the settings at the base preset's other knobs), and
-    each setting's error against the rigid limit fitted over the sweep."""
+    with the stiffest setting of the sweep (the settings at the base preset's other knobs, less
+    `outside_sweep`: settings that share a sweep setting's knobs but change something else),
+    and each setting's error against the rigid limit fitted over the sweep."""
     by = {s: g.set_index("seed") for s, g in cell.groupby("setting")}
     meta = cell.drop_duplicates("setting").set_index("setting")
-    sweep = stiffness_sweep(meta.loc[list(by)], base)
+    sweep = [s for s in stiffness_sweep(meta.loc[list(by)], base) if s not in outside_sweep]
     if not sweep:
         raise ValueError(f"cell {cell.cell.iloc[0]}: no setting at the base preset's knobs")
     youngs = meta.loc[sweep, "youngs_modulus"].to_numpy(dtype=float)
@@ -154,12 +156,13 @@ def pour_summary(
     n_boot: int = N_BOOT,
     rng_seed: int = BOOT_SEED,
     value: str = "phi_rigid_mean",
+    outside_sweep: Collection[str] = (),
 ) -> pd.DataFrame:
     """cell_summary of every cell over the pours that ran; failed pours are counted per row."""
     rng = np.random.default_rng(rng_seed)
     rows = []
     for _, cell in cell_groups(succeeded(runs)):
-        rows += cell_summary(cell, base, rng, n_boot, value)
+        rows += cell_summary(cell, base, rng, n_boot, value, outside_sweep)
     table = pd.DataFrame(rows)
     counts = failed(runs).groupby(["setting", "cell"]).size().rename("failed_pours")
     table = table.merge(counts.reset_index(), on=["setting", "cell"], how="left")

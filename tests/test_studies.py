@@ -27,7 +27,7 @@ from analysis import studies as summaries
 from analysis.rigid_limit import stiffness_sweep
 from tapcolumn import config as cfg
 from tapcolumn import contact
-from tapcolumn.studies import cache, run, spec, sweep
+from tapcolumn.studies import cache, run, spec, summarise, sweep
 from tapcolumn.studies.spec import StudyError
 from tapcolumn.studies.summarise import OUTPUTS
 
@@ -766,7 +766,37 @@ def tiny_studies() -> dict:
             "pours": {"first_seed": 1, "count": 1},
         },
         "hard_vs_soft": tiny_hard_vs_soft(),
+        "own_time_step": small
+        | {
+            "taps": 3,
+            "transient": 2,
+            "settings": {"E4e+08_dt0.05_own": {"youngs_modulus": 4e8, "gamma_max": "own"}},
+            "cells": [{"H": 1.846, "mu": 0.5, "gamma": 3.0}],
+            "pours": {"first_seed": 1001, "count": 1},
+        },
     }
+
+
+def test_own_time_step_is_judged_against_the_soft_studys_rigid_limit_on_the_same_pours(tmp_path):
+    """The own-dt setting is kept out of the stiffness sweep: the rigid limit is paired_pours'
+    own, a setting shifted by 0.01 on every pour has an error 0.01 larger than accurate's and a
+    paired difference from it of exactly 0.01; cells without a soft counterpart are left out."""
+    soft = cache.read_table(DATA / "paired_pours_runs.csv")
+    cell = "H1.28_mu0.5_G3"
+    accurate = soft[(soft.setting == summaries.SOFT_ACCURATE) & (soft.cell == cell)]
+    own = accurate.assign(
+        setting=summarise.OWN_DT_SETTING, phi_rigid_mean=accurate.phi_rigid_mean + 0.01
+    )
+    other_column = own.assign(N=8)  # no soft cell of N = 8
+    base = {"dt_fraction": 0.05, "settle_ke": 1e-8}
+    summarise.own_time_step(pd.concat([own, other_column]), {"base_preset": base}, tmp_path, soft)
+    table = pd.read_csv(tmp_path / "own_time_step.csv").set_index("setting")
+    assert (table.N == 17).all() and len(table) == 2
+    mine, ref = table.loc[summarise.OWN_DT_SETTING], table.loc[summaries.SOFT_ACCURATE]
+    assert mine.phi_inf == pytest.approx(ref.phi_inf, abs=1e-12)
+    assert mine.error_rigid - ref.error_rigid == pytest.approx(0.01, abs=1e-12)
+    assert mine.vs_ceiling == pytest.approx(0.01, abs=1e-12) and mine.vs_ceiling_se < 1e-12
+    assert mine.paired_pours == len(accurate)
 
 
 def tiny_hard_vs_soft() -> dict:

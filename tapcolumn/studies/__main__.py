@@ -41,11 +41,11 @@ def _summarise(args: argparse.Namespace) -> int:
     if args.target == "cross_engine":
         walls = cache.read_table(args.walls_runs) if args.walls_runs else None
         summarise.cross_engine(runs, record, args.out, walls)
-    elif args.target == "hard_vs_soft":
+    elif args.target in ("hard_vs_soft", "own_time_step"):
         path = args.soft_runs or summarise.soft_runs_path()
         soft = cache.read_table(path) if path else None
-        summarise.hard_vs_soft(runs, record, args.out, soft, str(path or ""))
-        print(f"hard_vs_soft: soft runs from {path or 'nowhere (none found)'}", file=sys.stderr)
+        summarise.SUMMARIES[args.target](runs, record, args.out, soft, str(path or ""))
+        print(f"{args.target}: soft runs from {path or 'nowhere (none found)'}", file=sys.stderr)
     else:
         summarise.SUMMARIES[args.target](runs, record, args.out)
     return 0

@@ -50,6 +50,7 @@ OUTPUTS = {
     "cost_vs_n": ["cost_vs_n.csv", "cost_vs_n.md"],
     "engine_speed": ["engine_speed.csv", "engine_speed.md"],
     "hard_vs_soft": ["hard_vs_soft.csv", "hard_vs_soft_ablations.csv", "hard_vs_soft.md"],
+    "own_time_step": ["own_time_step.csv", "own_time_step.md"],
 }
 # the studies whose runs each target summarises (cross_engine: the check and its ablation)
 STUDIES = {name: [name] for name in OUTPUTS}
@@ -75,6 +76,7 @@ STORED = {
         "hard_vs_soft.md": None,
         "runs.csv": "hard_vs_soft_runs.csv",
     },
+    "own_time_step": {"own_time_step.csv": None, "runs.csv": "own_time_step_runs.csv"},
 }
 # hard_vs_soft compares with paired_pours' runs without depending on them (the soft runs take
 # hours): its own results if there, else the stored table
@@ -394,6 +396,52 @@ def lam_chi_sources(
     return table.sort_values(["gamma", "order"]).drop(columns="order").reset_index(drop=True)
 
 
+OWN_DT_SETTING = "E4e+08_dt0.05_own"  # study own_time_step: accurate, dt from the cell's Gamma
+
+
+def own_time_step(
+    runs: pd.DataFrame,
+    record: Mapping[str, Any],
+    out: Path,
+    soft: pd.DataFrame | None = None,
+    soft_source: str = "",
+) -> None:
+    """The accurate preset with dt from each cell's own Gamma (time_step: segment) against
+    paired_pours on the same pours: its error against that study's rigid limit (paired
+    bootstrap, as the presets' errors), the paired difference from accurate at the ceiling dt
+    (SOFT_ACCURATE) and the CPU per tap of both."""
+    columns = ["setting", "H", "mu", "N", "gamma", "pours", "phi_rigid_mean", "phi_rigid_sem"]
+    columns += ["phi_inf", "error_rigid", "error_rigid_sem", "cpu_per_tap"]
+    columns += ["vs_ceiling", "vs_ceiling_se", "paired_pours"]
+    soft = fill_legacy_scene(soft) if soft is not None else pd.DataFrame(columns=stats.MATCH)
+    rows = []
+    for (cell, n), own in runs.groupby(stats.MATCH):
+        same = soft[(soft.cell == cell) & (soft.N == n)]
+        if stats.SOFT_ACCURATE not in set(same.setting):
+            continue  # no soft cell to compare with (e.g. another column size)
+        both = pd.concat([own, same], ignore_index=True)
+        summary = stats.pour_summary(both, record["base_preset"], outside_sweep={OWN_DT_SETTING})
+        pair = summary[summary.setting.isin([stats.SOFT_ACCURATE, OWN_DT_SETTING])]
+        ok = stats.succeeded(both)
+        by = {s: g.set_index("seed").phi_rigid_mean for s, g in ok.groupby("setting")}
+        d = stats.paired_difference(by[OWN_DT_SETTING], by[stats.SOFT_ACCURATE])
+        for r in pair.assign(N=n).to_dict("records"):
+            own_row = r["setting"] == OWN_DT_SETTING
+            r["vs_ceiling"], r["vs_ceiling_se"] = (d["mean"], d["se"]) if own_row else (0.0, 0.0)
+            r["paired_pours"] = d["n"]
+            rows.append({c: r.get(c) for c in columns})
+    table = pd.DataFrame(rows, columns=columns).sort_values(["H", "mu", "gamma", "setting"])
+    table.to_csv(out / "own_time_step.csv", index=False)
+    lines = [
+        "# The accurate preset with dt from each cell's own Gamma",
+        "",
+        f"Against paired_pours (soft runs: {soft_source or 'none found'}) on the same pours.",
+        "",
+        _md(table).rstrip(),
+    ]
+    (out / "own_time_step.md").write_text("\n".join(lines) + "\n")
+
+
 SUMMARIES = {
     "accuracy_cost": accuracy_cost,
     "paired_pours": paired_pours,
@@ -402,6 +450,7 @@ SUMMARIES = {
     "cost_vs_n": cost_vs_n,
     "engine_speed": engine_speed,
     "hard_vs_soft": hard_vs_soft,
+    "own_time_step": own_time_step,
 }
 
 
