@@ -323,10 +323,15 @@ def cost_exponents(table: pd.DataFrame) -> dict[float, float]:
     return out
 
 
+SPEED_REFERENCE = "box2d"  # engine_speed's setting that is the paper's method (Box2D)
+
+
 def speed_table(runs: pd.DataFrame) -> pd.DataFrame:
     """Per (preset, friction, Gamma), over the measured taps (the warm-up tap dropped): steps per
     tap, engine CPU seconds per tap (mean, min, max), steps per CPU second, settling time, phi,
-    and the engine's CPU over wall time (about 1: it had a core to itself)."""
+    the engine's CPU over wall time (about 1: it had a core to itself; NaN where the runs
+    recorded no engine CPU), and ratio_to_box2d: the row's CPU per tap over the SPEED_REFERENCE
+    setting's at the same (mu, Gamma), measured in the same run (NaN without such a row)."""
     rows = []
     ok = succeeded(runs)
     presets = list(dict.fromkeys(ok.setting))  # in the study's order, not alphabetical
@@ -347,12 +352,18 @@ def speed_table(runs: pd.DataFrame) -> pd.DataFrame:
                 ),
                 "settle_time": float(np.average(g.settle_time_kept, weights=g.kept)),
                 "phi": pour_stats.pooled_mean(g, "phi"),
-                "cpu_over_wall": float(g.engine_cpu_seconds.sum() / g.wall_seconds.sum()),
+                # runs of an in-process engine made before the runner timed it recorded 0
+                "cpu_over_wall": float(g.engine_cpu_seconds.sum() / g.wall_seconds.sum())
+                if g.engine_cpu_seconds.sum() > 0
+                else np.nan,
             }
         )
     table = pd.DataFrame(rows)
     if table.empty:
         return table
+    ref = table[table.preset == SPEED_REFERENCE].set_index(["mu", "gamma"]).cpu_s_per_tap
+    keys = pd.MultiIndex.from_frame(table[["mu", "gamma"]])
+    table["ratio_to_box2d"] = table.cpu_s_per_tap.to_numpy() / ref.reindex(keys).to_numpy()
     rank = table.preset.map({p: i for i, p in enumerate(presets)})
     order = np.lexsort((table.gamma, -table.mu, rank))
     return table.iloc[order].reset_index(drop=True)

@@ -128,11 +128,14 @@ studies:
     # a heavy frictionless column may not settle within the budget: reported, not timed
     failures: {allowed: 1}
 
-  # Engine speed per accuracy preset (`make bench`): steps and CPU seconds per tap.
+  # Engine speed per accuracy preset (`make bench`): steps and CPU seconds per tap, and each
+  # preset's CPU per tap over the paper's method's (Box2D at the paper's settings, the base
+  # config's box2d section) on the same cells and pours, measured in the same run.
   engine_speed:
     description: >
       H = 1.846, N = 24 (disk mass 1), per preset, mu and Gamma one fresh pour, one warm-up tap
-      and 4 measured taps; the production time step (Gamma_max = 20).
+      and 4 measured taps; the production time step (Gamma_max = 20; Box2D its fixed dt), and
+      each preset's CPU per tap over Box2D's at the same (mu, Gamma).
     taps: 5
     transient: 1
     defaults: {H: 1.846, N: 24, disk_mass: 1.0}
@@ -140,6 +143,8 @@ studies:
       fast: {preset: fast}
       standard: {preset: standard}
       accurate: {preset: accurate}
+      # the paper's method, the reference of the ratio column (analysis.studies.speed_table)
+      box2d: {engine: box2d}
     cells:
       - {mu: [0.5, 1.0e-5], gamma: [1.0, 5.0, 20.0]}
     pours: {first_seed: 1, count: 1}

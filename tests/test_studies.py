@@ -67,7 +67,7 @@ def test_default_studies_expand_to_their_cells():
         "cross_engine_walls": 2,
         "jitter_exploration": 3 * 2,
         "cost_vs_n": 8,
-        "engine_speed": 3 * 6,
+        "engine_speed": 4 * 6,  # the three presets and the paper's Box2D
         # the paper's Box2D in every cell, 9 Box2D and 1 LIGGGHTS ablation at 1.846
         "hard_vs_soft": 8 + 10 * 4,
         "own_time_step": 8,  # paired_pours' accurate setting with dt from the cell's Gamma
@@ -97,6 +97,23 @@ def test_default_studies_expand_to_their_cells():
             soft.taps,
             soft.transient,
         )
+
+
+def test_engine_speed_box2d_setting_leaves_the_presets_cells_as_they_were():
+    """The paper's Box2D added to engine_speed runs the presets' cells (same pours) and leaves
+    each preset cell's spec and fingerprint what it is without it, so cached pours still count."""
+    raw = cfg.read_yaml(spec.DEFAULT_PATH)
+    study = spec.validate(copy.deepcopy(raw))["engine_speed"]
+    del raw["studies"]["engine_speed"]["settings"]["box2d"]
+    before = {(c.setting, c.cell): c for c in spec.validate(raw)["engine_speed"].cells}
+    now = {(c.setting, c.cell): c for c in study.cells}
+    assert {s for s, _ in now} - {s for s, _ in before} == {"box2d"}
+    for key, cell in before.items():
+        assert now[key] == cell and now[key].fingerprint() == cell.fingerprint(), key
+    paper = [c for c in study.cells if c.setting == "box2d"]
+    assert {c.cell for c in paper} == {c for _, c in before}
+    pours = {c.pours for c in before.values()}
+    assert {c.knobs["engine"] for c in paper} == {"box2d"} and {c.pours for c in paper} == pours
 
 
 @pytest.mark.parametrize("name", ["paired_pours", "hard_vs_soft", "cross_engine"])
@@ -376,6 +393,100 @@ def test_engine_comparison_is_the_difference_in_standard_errors():
     out = summaries.engine_comparison(rows).iloc[0]
     assert out.dphi == pytest.approx(0.0032, abs=1e-12)
     assert out.dphi_z == pytest.approx(0.0032 / 0.0005, rel=1e-9)
+
+
+# --- engine speed against the paper's Box2D (engine_speed), on synthetic pours ---------------
+
+# CPU seconds per measured tap of each pour: (setting, mu, gamma) -> [(kept taps, cpu per tap)]
+SPEED_POURS = {
+    ("fast", 0.5, 1.0): [(4, 0.14)],
+    ("fast", 0.5, 5.0): [(4, 0.40), (2, 0.46)],
+    ("fast", 1e-5, 1.0): [(4, 0.47)],
+    ("accurate", 0.5, 1.0): [(4, 0.33)],
+    ("accurate", 0.5, 5.0): [(4, 1.18)],
+    ("accurate", 1e-5, 1.0): [(4, 0.62)],
+    ("box2d", 0.5, 1.0): [(4, 0.028), (4, 0.032)],
+    ("box2d", 0.5, 5.0): [(4, 0.12)],
+    # box2d at (1e-5, 1): one failed pour only (speed_runs)
+}
+
+
+def speed_runs() -> pd.DataFrame:
+    """engine_speed's runs table for SPEED_POURS, and a failed box2d pour at (1e-5, 1)."""
+    rows = []
+    for (setting, mu, gamma), pours in SPEED_POURS.items():
+        for kept, cpu in pours:
+            rows.append(
+                {
+                    "setting": setting,
+                    "engine": "box2d" if setting == "box2d" else "liggghts",
+                    "mu": mu,
+                    "gamma": gamma,
+                    "N": 24,
+                    "disk_mass": 1.0,
+                    "dt": 0.0031 if setting == "box2d" else 1.37e-4,
+                    "failure": "",
+                    "kept": kept,
+                    "steps_per_tap_kept": 1000.0 * gamma,
+                    "cpu_per_tap_kept": cpu,
+                    "cpu_kept_min": 0.9 * cpu,
+                    "cpu_kept_max": 1.1 * cpu,
+                    "settle_time_kept": 2.0,
+                    "phi_mean": 0.7,
+                    "phi_m2": 0.0,
+                    # runs of the in-process engine made before the runner timed it recorded 0
+                    "engine_cpu_seconds": 0.0 if setting == "box2d" else 1.2 * kept * cpu,
+                    "wall_seconds": 1.5 * kept * cpu,
+                    "host": "h",
+                    "load_start": 0.1,
+                }
+            )
+    failed = rows[-1] | {"mu": 1e-5, "gamma": 1.0, "failure": "not settled", "cpu_per_tap_kept": 9}
+    return pd.DataFrame([*rows, failed])
+
+
+def test_speed_ratio_is_each_presets_cpu_over_box2ds_at_the_same_mu_and_gamma(
+    tmp_path, monkeypatch
+):
+    """ratio_to_box2d: a row's CPU per measured tap (pours weighted by their kept taps) over the
+    box2d row's at the same (mu, Gamma), never another cell's; 1 for box2d itself, NaN where
+    box2d has no successful pour (a failed pour counts nowhere); the markdown carries it."""
+    table = summaries.speed_table(speed_runs()).set_index(["preset", "mu", "gamma"])
+    box2d_1, box2d_5 = (0.028 + 0.032) / 2, 0.12
+    fast_5 = (4 * 0.40 + 2 * 0.46) / 6
+    expected = {
+        ("fast", 0.5, 1.0): 0.14 / box2d_1,
+        ("fast", 0.5, 5.0): fast_5 / box2d_5,
+        ("accurate", 0.5, 1.0): 0.33 / box2d_1,
+        ("accurate", 0.5, 5.0): 1.18 / box2d_5,
+        ("box2d", 0.5, 1.0): 1.0,
+        ("box2d", 0.5, 5.0): 1.0,
+    }
+    for key, ratio in expected.items():
+        assert table.loc[key, "ratio_to_box2d"] == pytest.approx(ratio, rel=1e-12), key
+    assert ("box2d", 1e-5, 1.0) not in table.index
+    assert table.loc[("fast", 1e-5, 1.0)].isna().ratio_to_box2d
+    assert table.loc[("accurate", 1e-5, 1.0)].isna().ratio_to_box2d
+    # no engine CPU recorded (box2d runs before the runner timed it): unknown, not 0
+    assert np.isnan(table.loc[("box2d", 0.5, 1.0), "cpu_over_wall"])
+    assert table.loc[("fast", 0.5, 5.0), "cpu_over_wall"] == pytest.approx(0.8, rel=1e-12)
+    # the markdown: the column, its value per row, "-" where there is no box2d row
+    from tapcolumn.studies import run as study_run
+    from tapcolumn.studies import summarise
+
+    # the version line only (it would start the engines); no engine result is faked
+    monkeypatch.setattr(study_run, "engine_version", lambda engine: f"{engine} x.y")
+    record = {"cells": [{"knobs": {"H": 1.846}, "taps": 5, "transient": 1, "gamma_max": 20.0}]}
+    summarise.engine_speed(speed_runs(), record, tmp_path)
+    lines = (tmp_path / "engine_speed.md").read_text().splitlines()
+    cells = [[c.strip() for c in line.split("|")[1:-1]] for line in lines if line[:2] == "| "]
+    col = cells[0].index("ratio to box2d")
+    md = {tuple(c[:3]): c[col] for c in cells[1:]}
+    assert md["fast", "0.5", "5"] == f"{fast_5 / box2d_5:.3g}" == "3.5"
+    assert md["box2d", "0.5", "1"] == "1"
+    assert md["fast", "1e-05", "1"] == md["accurate", "1e-05", "1"] == "-"
+    stored = pd.read_csv(tmp_path / "engine_speed.csv")
+    assert stored.ratio_to_box2d.notna().sum() == len(expected)
 
 
 # --- hard disks against soft contacts (hard_vs_soft), on synthetic pours ---------------------
@@ -780,6 +891,23 @@ def tiny_hard_vs_soft() -> dict:
         "cells": [{"H": 1.846, "mu": 0.5, "gamma": 3.0, "pours": {"count": 2}}],
         "pours": {"first_seed": 1001, "count": 1},
     }
+
+
+@pytest.mark.engine
+def test_a_box2d_pour_records_the_dt_it_steps_at_and_its_cpu(tmp_path):
+    """Box2D runs in the runner's process and steps at its own dt: the runs table records that
+    dt (not the soft deck's) and the process's CPU time, so engine_speed's cpu/wall is not 0.
+    N = 8, 3 taps: about a second."""
+    cell = spec.validate({"studies": {"s": tiny_hard_vs_soft()}})["s"].cell(
+        "box2d", "H1.846_mu0.5_G3"
+    )
+    result = run.run_pour(cell, 1001, tmp_path)
+    assert result.failure == ""
+    assert result.facts["dt"] == cell.box2d["dt"] == 0.0031
+    assert result.facts["dt"] != run.deck_parameters(cell, 1001).dt
+    # the taps' own CPU (taps.parquet) is part of the pour's (the pour and the rows besides)
+    taps_cpu = float(result.taps.cpu_seconds.sum())
+    assert 0 < taps_cpu <= result.facts["engine_cpu_seconds"]
 
 
 @pytest.mark.workflow

@@ -110,6 +110,13 @@ def deck_facts(params: DeckPhysics) -> dict[str, Any]:
     }
 
 
+def engine_cpu(engine: str) -> float:
+    """CPU seconds used so far by the engine's processes: the finished child processes, and
+    for an in-process engine (box2d) this process itself, else its CPU/wall would read 0."""
+    own = time.process_time() if engines.spec(engine).module else 0.0
+    return children_cpu() + own
+
+
 def run_pour(
     spec: CellSpec,
     seed: int,
@@ -127,11 +134,13 @@ def run_pour(
     """
     params = deck_parameters(spec, seed)
     facts = deck_facts(params)
+    if spec.box2d:  # Box2D steps at its own dt, not the soft deck's (module box2d_engine)
+        facts["dt"] = float(spec.box2d["dt"])
     gammas = tap_intensities(spec, seed)
     work.mkdir(parents=True, exist_ok=True)
     scratch = Path(tempfile.mkdtemp(prefix=f"seed{seed}-", dir=work))
     facts |= {"host": socket.gethostname(), "load_start": os.getloadavg()[0]}
-    wall0, cpu0 = time.perf_counter(), children_cpu()
+    wall0, cpu0 = time.perf_counter(), engine_cpu(spec.knobs["engine"])
     try:
         taps = run_segment(
             params,
@@ -155,7 +164,7 @@ def run_pour(
     finally:
         facts |= {
             "wall_seconds": time.perf_counter() - wall0,
-            "engine_cpu_seconds": children_cpu() - cpu0,
+            "engine_cpu_seconds": engine_cpu(spec.knobs["engine"]) - cpu0,
         }
         shutil.rmtree(scratch, ignore_errors=True)
     return PourResult(taps=taps, facts=facts, failure=failure)

@@ -217,6 +217,10 @@ def cost_vs_n(runs: pd.DataFrame, record: Mapping[str, Any], out: Path) -> None:
     (out / "cost_vs_n.md").write_text(_md(table) + (lines + "\n" if lines else ""))
 
 
+def _num(value: float, fmt: str) -> str:
+    return format(value, fmt) if np.isfinite(value) else "-"
+
+
 def engine_speed(runs: pd.DataFrame, record: Mapping[str, Any], out: Path) -> None:
     from tapcolumn.studies.run import engine_version
 
@@ -227,30 +231,36 @@ def engine_speed(runs: pd.DataFrame, record: Mapping[str, Any], out: Path) -> No
     kept = cell["taps"] - cell["transient"]
     hosts = ", ".join(sorted(set(runs.host.astype(str))))
     load = runs.load_start.astype(float)
+    versions = ", ".join(engine_version(e) for e in dict.fromkeys(runs.engine.astype(str)))
     lines = [
         "# Engine speed per tap",
         "",
         f"H = {knobs['H']}, N = {int(runs.N.iloc[0])} (disk mass {runs.disk_mass.iloc[0]:g}), "
         f"{kept} measured taps after {cell['transient']} warm-up tap(s) from a fresh pour, per "
-        f"(preset, mu, Gamma). dt is the production one (set by Gamma = {cell['gamma_max']:g}).",
-        "CPU s/tap: the engine process's CPU time per tap as the runner records it "
-        "(taps.parquet's cpu_seconds); cpu/wall about 1 means the engine had a core to itself.",
+        f"(preset, mu, Gamma). dt is the production one (set by Gamma = {cell['gamma_max']:g}); "
+        f"{stats.SPEED_REFERENCE} (Box2D, the paper's method) steps at its own fixed dt.",
+        "CPU s/tap: the engine's CPU time per tap as the runner records it (taps.parquet's "
+        "cpu_seconds: the engine process's, Box2D's in the runner's own process); cpu/wall "
+        "about 1 means the engine had a core to itself.",
+        f"ratio to {stats.SPEED_REFERENCE}: the row's CPU s/tap over the {stats.SPEED_REFERENCE} "
+        "row's at the same (mu, Gamma), both measured in this run (- without that row).",
         "",
         f"Run on {hosts} ({os.cpu_count()} cores here, load average at the start of the runs "
-        f"{load.min():.2f}-{load.max():.2f}), {engine_version(knobs['engine'])}; Python "
+        f"{load.min():.2f}-{load.max():.2f}), {versions}; Python "
         f"{platform.python_version()}. The cores may be shared with other jobs, so timings may "
         "be inflated where cpu/wall < 1.",
         "",
-        "| preset | mu | Gamma | dt | steps/tap | CPU s/tap (min-max) | steps/CPU s "
-        "| settle time | phi | cpu/wall |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| preset | mu | Gamma | dt | steps/tap | CPU s/tap (min-max) "
+        f"| ratio to {stats.SPEED_REFERENCE} | steps/CPU s | settle time | phi | cpu/wall |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in table.itertuples():
         lines.append(
             f"| {r.preset} | {r.mu:g} | {r.gamma:g} | {r.dt:.4g} | {r.steps_per_tap:,.0f} "
             f"| {r.cpu_s_per_tap:.3f} ({r.cpu_s_min:.3f}-{r.cpu_s_max:.3f}) "
+            f"| {_num(r.ratio_to_box2d, '.3g')} "
             f"| {r.steps_per_cpu_s:,.0f} | {r.settle_time:.2f} | {r.phi:.4f} "
-            f"| {r.cpu_over_wall:.2f} |"
+            f"| {_num(r.cpu_over_wall, '.2f')} |"
         )
     (out / "engine_speed.md").write_text("\n".join(lines) + "\n")
 
