@@ -7,6 +7,14 @@ in Gamma (above 20 extended with the last slope: the flight's steps grow linearl
 in log E (log-log extended beyond the table's stiffnesses), and scaled to the column size as
 measured by `cost_vs_n` (frictional N^0.99, frictionless N^1.57) and to the time step (steps are
 proportional to 1 / dt_fraction). A segment's cost is the sum over its scheduled taps.
+
+The table's taps were stepped at the config's ceiling time step (`time_step: ceiling`, the
+default). Under `time_step: segment` a deck segment steps at the dt of its own largest Gamma
+(tapcolumn.scene.time_step_gamma), and a tap's steps, flight and settling alike (the settle
+budget and checks are in time units), scale as 1 / dt: each of the segment's taps costs
+dt_ceiling / dt_segment of the table's (0.62 at Gamma = 1, 0.78 at Gamma = 5 under Gamma_max =
+20; measured 0.67 and 0.84 of the CPU per tap in data/benchmarks/time_step_lever.csv, the rest
+within RUNTIME_MARGIN).
 """
 
 from __future__ import annotations
@@ -17,7 +25,9 @@ from typing import Any
 
 import numpy as np
 
-from tapcolumn import protocol
+from tapcolumn import contact, protocol
+from tapcolumn.deck import RADIUS
+from tapcolumn.scene import gamma_ceiling, time_step_gamma
 
 # docs/accuracy.md, "Engine speed": CPU seconds per tap (tests/test_resources.py checks these
 # against the document, so the two cannot drift apart)
@@ -45,6 +55,11 @@ RUNTIME_MARGIN = 1.5
 # files the job writes) plus 2 KB per disk per tap.
 BASE_MEM_MB = 400.0
 MEM_BYTES_PER_DISK_TAP = 2000.0
+# time_step segment: a segment's dt is chosen for its largest jittered tap, Gamma (1 + eps xi),
+# which depends on the chain's instance; a job is sized for every instance at once by the
+# nominal largest Gamma x (1 + JITTER_SIGMAS eps): xi > 5 in 0.03 % of 1040-tap segments (xi > 4
+# in 3 %), and past the bound dt shrinks only as the impact speed^(-1/5)
+JITTER_SIGMAS = 5.0
 
 
 def _interp_gamma(costs: Sequence[float], gamma: np.ndarray) -> np.ndarray:
@@ -73,6 +88,26 @@ def tap_seconds(
     cost = np.exp(log_rows[i] + frac * (log_rows[i + 1] - log_rows[i]))
     size = (n_disks / SPEED_N) ** SIZE_EXPONENT[bool(frictional)]
     return cost * size * (SPEED_DT_FRACTION / dt_fraction)
+
+
+def time_step_factor(
+    gamma_segment: float,
+    gamma_ceiling: float,
+    *,
+    mass: float,
+    youngs_modulus: float,
+    poisson: float,
+    gravity: float,
+) -> float:
+    """dt_ceiling / dt_segment: the time steps that tapcolumn.scene.deck_physics chooses (a
+    fraction of the Hertz collision time at the largest impact speed) for the config's ceiling
+    Gamma and for the segment's, i.e. the segment's steps per tap over the ceiling's."""
+
+    def collision_time(gamma: float) -> float:
+        speed = contact.largest_impact_speed(gamma, gravity)
+        return contact.shortest_collision_time(mass, youngs_modulus, poisson, speed)
+
+    return collision_time(gamma_ceiling) / collision_time(gamma_segment)
 
 
 class SegmentCosts:
@@ -106,8 +141,38 @@ class SegmentCosts:
                 n_disks=sc["N"],
                 dt_fraction=preset["dt_fraction"],
             )
+            if self.segment_time_step:
+                costs = costs * self.time_step_factors(sc, preset, gammas)
             self._cumulative[key] = np.concatenate([[0.0], np.cumsum(costs)])
         return self._cumulative[key]
+
+    @property
+    def segment_time_step(self) -> bool:
+        """True when each deck segment steps at the dt of its own Gamma (box2d has its own dt)."""
+        return (
+            self.config.get("time_step", "ceiling") == "segment"
+            and self.config.get("engine", "liggghts") != "box2d"
+        )
+
+    def time_step_factors(
+        self, sc: dict[str, Any], preset: dict[str, Any], gammas: np.ndarray
+    ) -> np.ndarray:
+        """Per tap of a chain, dt_ceiling / dt of the segment it is in (time_step segment)."""
+        material = self.config["material"]
+        eps = float(sc.get("gamma_jitter", 0.0))
+        ceiling = gamma_ceiling(self.config)
+        factors = np.ones(len(gammas))
+        for lo in range(0, len(gammas), self.per_job):
+            top = float(np.max(gammas[lo : lo + self.per_job])) * (1.0 + JITTER_SIGMAS * eps)
+            factors[lo : lo + self.per_job] = time_step_factor(
+                time_step_gamma(self.config, [top]),
+                ceiling,
+                mass=sc["density"] * math.pi * RADIUS**2,
+                youngs_modulus=preset["youngs_modulus"],
+                poisson=material["poisson_ratio"],
+                gravity=material["gravity"],
+            )
+        return factors
 
     def n_taps(self, scene: str, kind: str, segment: int) -> int:
         total = len(self.cumulative(scene, kind)) - 1
