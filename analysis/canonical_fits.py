@@ -97,3 +97,52 @@ def fitted_pmfs(fits: pd.DataFrame) -> pd.DataFrame:
     if not parts:
         return pd.DataFrame(columns=["scene", "gamma", "lam_chi", "lam_chi_err", "M", "V", "p"])
     return pd.concat(parts, ignore_index=True)
+
+
+CHAIN_COLUMNS = (
+    *FIT_KEYS[:-1],
+    "gamma",
+    "taps",
+    "packings",
+    "phi_rigid_mean",
+    "phi_rigid_min",
+    "phi_rigid_max",
+    "densest_share",
+    "lam_chi",
+    "lam_chi_err",
+    "n",
+    "p",
+)
+
+
+def steady_chain_table(taps: pd.DataFrame, transient: int | None = None) -> pd.DataFrame:
+    """One row per (scene, Gamma) of the steady taps, instances pooled: taps, distinct packings
+    (V_rigid to 1e-3), mean, least and largest phi_rigid, the share of taps in the model's
+    densest state (frictionless: M = 0, volume ba.exact_volume(N, 0, H); NaN when frictional),
+    and the canonical fit of fit_table (frictionless only; NaN otherwise)."""
+    steady = steady_taps(taps, transient)
+    # the rigid volume where the engine's overlaps were removed (tables of every engine have it)
+    v_col, phi_col = ("V_rigid", "phi_rigid") if "V_rigid" in steady else ("V", "phi")
+    fits = fit_table(taps, transient).set_index(["scene", "gamma"])
+    rows = []
+    for key, grp in steady.groupby(list(FIT_KEYS), sort=True):
+        row = dict(zip(FIT_KEYS, key, strict=True))
+        gamma = row.pop("gamma_nominal")
+        n, h = int(row["N"]), float(row["H"])
+        v = grp[v_col].to_numpy(float)
+        frictional = bool(grp["frictional"].iloc[0])
+        densest = float(ba.exact_volume(n, 0, h))
+        row |= {
+            "gamma": gamma,
+            "taps": len(grp),
+            "packings": int(np.unique(np.round(v, 3)).size),
+            "phi_rigid_mean": float(grp[phi_col].mean()),
+            "phi_rigid_min": float(grp[phi_col].min()),
+            "phi_rigid_max": float(grp[phi_col].max()),
+            "densest_share": math.nan if frictional else float(np.mean(np.abs(v - densest) < 1e-3)),
+        }
+        fit = fits.loc[(row["scene"], gamma)] if (row["scene"], gamma) in fits.index else None
+        for col in ("lam_chi", "lam_chi_err", "n", "p"):
+            row[col] = math.nan if fit is None else float(fit[col])
+        rows.append(row)
+    return pd.DataFrame(rows, columns=list(CHAIN_COLUMNS))

@@ -71,3 +71,24 @@ def test_fits_without_a_usable_compactivity_give_no_pmf(fits: pd.DataFrame) -> N
     ]
     kept = canonical_fits.fitted_pmfs(pd.concat([bad, fits.iloc[[2]]]))
     assert set(kept["gamma"]) == {fits["gamma"].iloc[2]}
+
+
+def test_steady_chain_table_counts_packings_and_the_densest_share(taps: pd.DataFrame) -> None:
+    """Per (scene, Gamma): the taps pooled over instances, as many packings as distinct rigid
+    volumes, the densest share the taps at the model's M = 0 volume, and the canonical fit on
+    the frictionless rows only (the same numbers as fit_table)."""
+    table = canonical_fits.steady_chain_table(taps, transient=0)
+    steady = taps[taps["protocol"] == "steady"].assign(V_rigid=lambda t: t["V"])
+    fits = canonical_fits.fit_table(taps, transient=0).set_index(["scene", "gamma"])
+    for row in table.itertuples():
+        grp = steady[(steady["scene"] == row.scene) & (steady["gamma_nominal"] == row.gamma)]
+        assert row.taps == len(grp) == 2 * STEADY
+        assert row.packings == grp["V_rigid"].round(3).nunique()
+        assert row.phi_rigid_min <= row.phi_rigid_mean <= row.phi_rigid_max
+        if grp["frictional"].iloc[0]:
+            assert math.isnan(row.densest_share) and math.isnan(row.lam_chi)
+            continue
+        densest = ba.exact_volume(int(row.N), 0, float(row.H))
+        assert row.densest_share == pytest.approx(np.mean(np.isclose(grp["V_rigid"], densest)))
+        assert row.lam_chi == fits.loc[(row.scene, row.gamma), "lam_chi"]
+    assert table["densest_share"].notna().any() and table["lam_chi"].isna().any()
