@@ -146,3 +146,22 @@ def steady_chain_table(taps: pd.DataFrame, transient: int | None = None) -> pd.D
             row[col] = math.nan if fit is None else float(fit[col])
         rows.append(row)
     return pd.DataFrame(rows, columns=list(CHAIN_COLUMNS))
+
+
+def steady_chain_markdown(table: pd.DataFrame, names: dict[str, str] | None = None) -> str:
+    """Markdown of ``steady_chain_table`` rows; ``names`` labels each run (e.g. its engine)."""
+    names = names or {}
+    lines = [
+        "| method | μ | Γ | taps | packings | φ_rigid mean (min–max) | taps in the densest state "
+        "| λχ ± s.e. (G-test p) |",
+        "| --- | --- | --- | ---: | ---: | --- | --- | --- |",
+    ]
+    for r in table.itertuples(index=False):
+        densest = "-" if math.isnan(r.densest_share) else f"{r.densest_share:.0%}"
+        fit = "-" if math.isnan(r.lam_chi) else f"{r.lam_chi:.3f} ± {r.lam_chi_err:.3f} ({r.p:.2g})"
+        lines.append(
+            f"| {names.get(r.run, r.run)} | {r.mu:g} | {r.gamma:g} | {r.taps} | {r.packings} "
+            f"| {r.phi_rigid_mean:.4f} ({r.phi_rigid_min:.4f}–{r.phi_rigid_max:.4f}) | {densest} "
+            f"| {fit} |"
+        )
+    return "\n".join(lines)

@@ -396,7 +396,8 @@ def lam_chi_sources(
     pairs = zip(fits.engine, fits.setting, strict=True)
     fits["source"] = [LAM_CHI_SOURCES.get(pair) for pair in pairs]
     fits = fits.dropna(subset=["source"])
-    chains = chain_fits[np.isclose(chain_fits.H, LAM_CHI_H) & chain_fits.run.isin(LAM_CHI_CHAINS)]
+    fitted = chain_fits.lam_chi.notna() & chain_fits.run.isin(LAM_CHI_CHAINS)
+    chains = chain_fits[np.isclose(chain_fits.H, LAM_CHI_H) & fitted]
     chains = chains.assign(source=chains.run.map(LAM_CHI_CHAINS))
     sources = [*LAM_CHI_CHAINS.values(), *LAM_CHI_SOURCES.values()]
     order = {s: i for i, s in enumerate(sources)}
