@@ -8,9 +8,16 @@ time is start-up, deck parsing, dumps and between-run setup. A one-off measureme
 script: the phase split reads the engine log's run structure, which the runner's own log parser
 (tapcolumn.engine_log.parse_log) does not report.
 
-    .venv/bin/python benchmarks/profile_tap.py     # ~5 min on one core
+The project's decks send the settle checks' runs to the screen only (`log none` around the
+settle loop), and the runner does not keep the screen, so the decks run here are rendered with
+`full_log=True` (templates/common/tap.in.j2): the same physics (tests/test_engine_logs.py), every
+run in the log. Writing those runs to the log adds to the start-up/dumps/setup column only.
 
-Writes results/benchmarks/profile_tap.md.
+    .venv/bin/python benchmarks/profile_tap.py     # ~5 min on one core
+    .venv/bin/python benchmarks/profile_tap.py --presets fast --mus 0.5 --gammas 1 --taps 1 \
+        --N 12 --out /tmp/profile_tap.md           # a few seconds: does it still work?
+
+Writes results/benchmarks/profile_tap.md (or --out).
 """
 
 from __future__ import annotations
@@ -19,9 +26,13 @@ import argparse
 import re
 import tempfile
 from pathlib import Path
+from unittest import mock
 
 import pandas as pd
 
+from tapcolumn import render, segment
+from tapcolumn.deck import DeckFiles, DeckPhysics
+from tapcolumn.engine_log import QUIET_MARK
 from tapcolumn.studies import run, spec
 
 REPO = Path(__file__).resolve().parent.parent
@@ -29,8 +40,19 @@ OUT = REPO / "results" / "benchmarks"
 LOOP = re.compile(r"^Loop time of (\S+) on \d+ procs for (\d+) steps")
 
 
+def write_full_log_deck(
+    physics: DeckPhysics, path: Path, files: DeckFiles | None = None, engine: str = "liggghts"
+) -> Path:
+    """The runner's deck (tapcolumn.render.write_deck) with every settle check's run in the log."""
+    values = render.template_values(physics, files)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(render.render_template(render.TAP_DECK, engine, p=values, full_log=True))
+    return path
+
+
 def split_log(log: Path) -> dict[str, float]:
-    """Loop seconds and steps of the pour, the flights and the settle runs of a segment log."""
+    """Loop seconds and steps of the pour, the flights and the settle runs of a segment log
+    whose deck kept every run in the log (write_full_log_deck)."""
     out = {
         "pour_s": 0.0,
         "flight_s": 0.0,
@@ -43,6 +65,9 @@ def split_log(log: Path) -> dict[str, float]:
     }
     phase = "pour"
     for line in log.read_text().splitlines():
+        if line.startswith(QUIET_MARK):
+            # its settle runs are not in it: they would read as no settling at all
+            raise SystemExit(f"{log}: the settle checks' runs went to the screen only")
         if line.startswith(("TAPCOLUMN_START", "TAPCOLUMN_TAP")):
             phase = "flight"
         elif line.startswith("TAPCOLUMN_CPU "):
@@ -67,14 +92,21 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--taps", type=int, default=3)
     ap.add_argument("--presets", nargs="+", default=["fast", "accurate"])
+    ap.add_argument("--mus", nargs="+", type=float, default=[0.5, 1e-5])
+    ap.add_argument("--gammas", nargs="+", type=float, default=[1.0, 5.0, 20.0])
+    ap.add_argument("--N", type=int, default=24, help="disks in the column")
+    ap.add_argument("--out", type=Path, default=OUT / "profile_tap.md")
     args = ap.parse_args(argv)
     rows = []
     for preset in args.presets:
-        for mu in (0.5, 1e-5):
-            for gamma in (1.0, 5.0, 20.0):
-                knobs = {"preset": preset, "H": 1.846, "mu": mu, "gamma": gamma}
+        for mu in args.mus:
+            for gamma in args.gammas:
+                knobs = {"preset": preset, "H": 1.846, "N": args.N, "mu": mu, "gamma": gamma}
                 cell = spec.single_cell(knobs, taps=args.taps, base_config=REPO / "config.yaml")
-                with tempfile.TemporaryDirectory() as tmp:
+                with (
+                    tempfile.TemporaryDirectory() as tmp,
+                    mock.patch.object(segment, "write_deck", write_full_log_deck),
+                ):
                     result = run.run_pour(cell, 7, Path(tmp), keep=Path(tmp) / "pour")
                     if result.failure:
                         raise SystemExit(result.failure)
@@ -84,6 +116,7 @@ def main(argv: list[str] | None = None) -> int:
                 rows.append(
                     {
                         "preset": preset,
+                        "N": args.N,
                         "mu": mu,
                         "gamma": gamma,
                         "flight_s_per_tap": parts["flight_s"] / n,
@@ -99,8 +132,8 @@ def main(argv: list[str] | None = None) -> int:
                 )
                 print(rows[-1], flush=True)
     md = pd.DataFrame(rows).to_markdown(index=False, floatfmt=".3g")
-    OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / "profile_tap.md").write_text(md + "\n")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(md + "\n")
     print(md)
     return 0
 
