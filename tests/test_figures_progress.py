@@ -128,6 +128,50 @@ def test_trace_reads_only_its_columns_from_a_file_or_a_partitioned_dataset(table
     assert set(kept["instance"]) == {0} and len(kept) == (taps["instance"] == 0).sum()
 
 
+def _lines(fig: plt.Figure) -> dict[tuple[str, str], tuple[np.ndarray, np.ndarray, str]]:
+    return {
+        (ax.get_title(), ln.get_gid()): (*ln.get_data(), ln.get_color())
+        for ax in fig.axes
+        for ln in ax.get_lines()
+    }
+
+
+def test_a_trace_read_chain_by_chain_is_the_trace_of_the_whole_table(tables, tmp_path):
+    taps, steps = tables["taps"], tables["steps"]
+    # row groups of 37 rows: chains split over row groups, row groups holding two chains
+    split = tmp_path / "taps.parquet"
+    pq.write_table(pa.Table.from_pandas(taps, preserve_index=False), split, row_group_size=37)
+    dataset = tmp_path / "taps"
+    pq.write_to_dataset(
+        pa.Table.from_pandas(taps, preserve_index=False), dataset, partition_cols=["scene"]
+    )
+    whole = _chains(taps)
+    for path, instances in ((split, None), (dataset, None), (split, 1)):
+        read = list(phi_trace.read_chains(path, phi_trace.COLUMNS, instances))
+        keys = [
+            (str(c["scene"].iloc[0]), str(c["kind"].iloc[0]), int(c["instance"].iloc[0]))
+            for c in read
+        ]
+        want = {k for k in whole if instances is None or k[2] < instances}
+        assert len(keys) == len(set(keys)) and set(keys) == want  # each chain once, whole
+        assert all(len(c) == len(whole[k]) for c, k in zip(read, keys, strict=True))
+        streamed = _lines(phi_trace.chains_figure(iter(read), steps, TAPS_AVERAGED))
+        reference = _lines(phi_trace.trace_figure(taps, steps, TAPS_AVERAGED, instances))
+        assert streamed.keys() == reference.keys()
+        for key, (x, y, colour) in reference.items():
+            np.testing.assert_array_equal(streamed[key][0], x)
+            np.testing.assert_array_equal(streamed[key][1], y)
+            assert streamed[key][2] == colour, key
+        plt.close("all")
+    # a chain's rows in two places (not a run's table): refused, not drawn as two lines
+    first = taps.loc[taps["instance"] == 0]
+    apart = pd.concat([first.iloc[:10], taps.loc[taps["instance"] == 1], first.iloc[10:]])
+    scattered = tmp_path / "scattered.parquet"
+    pq.write_table(pa.Table.from_pandas(apart, preserve_index=False), scattered, row_group_size=10)
+    with pytest.raises(ValueError, match=r"scattered\.parquet: the rows of chain .* not together"):
+        list(phi_trace.read_chains(scattered, phi_trace.COLUMNS))
+
+
 def test_trace_draws_from_the_file_through_the_cli(tables, tmp_path):
     taps, steps = tmp_path / "taps.parquet", tmp_path / "steps.parquet"
     tables["taps"].to_parquet(taps, index=False)
