@@ -10,7 +10,6 @@ with one tap).  These are the numbers ``tapcolumn.resources`` predicts a segment
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib
@@ -22,7 +21,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter  # noqa: E402
 
-from analysis.figures import phi_trace  # noqa: E402
+from analysis.figures.phi_trace import read_columns  # noqa: E402  (the progress figures' reader)
 from analysis.figures.style import GAMMA_LABEL, save  # noqa: E402
 
 TAP_KEYS = ["scene", "kind", "instance", "tap"]
@@ -31,14 +30,6 @@ TAPS_COLUMNS: tuple[str, ...] = (*TAP_KEYS, "gamma_nominal")
 COST_COLUMNS = ("scene", "gamma_nominal", "n", "cpu_mean", "cpu_std")
 OUTPUTS: tuple[str, ...] = (".png", ".pdf")
 """Every file ``draw`` writes: the stem ``out`` with these suffixes."""
-
-
-def read_columns(path: Path, columns: Sequence[str]) -> pd.DataFrame:
-    """These columns of the parquet table (or dataset) at path; text columns categorical."""
-    path = Path(path)
-    if not path.exists():
-        raise ValueError(f"{path}: no such table")
-    return phi_trace.read_columns(path, columns)  # the one reader of the progress figures
 
 
 def cost_table(timings: pd.DataFrame, taps: pd.DataFrame) -> pd.DataFrame:

@@ -50,6 +50,13 @@ OUTPUTS: tuple[str, ...] = (".png", ".pdf")
 """Every file ``draw`` writes: the stem ``out`` with these suffixes."""
 
 
+def open_table(path: Path) -> ds.Dataset:
+    """The parquet table (a file, or a dataset's directory) at path, not yet read."""
+    if not Path(path).exists():
+        raise ValueError(f"{path}: no such table")
+    return ds.dataset(path, partitioning="hive")
+
+
 def read_columns(
     path: Path, columns: Sequence[str], filters: list[tuple] | None = None
 ) -> pd.DataFrame:
@@ -58,10 +65,8 @@ def read_columns(
     Text columns come back categorical: a scene or kind name is stored once, not once per tap.
     """
     path = Path(path)
-    if not path.exists():
-        raise ValueError(f"{path}: no such table")
     # read as dictionaries, never as one Python string per row (GBs at the paper's 7.6 M taps)
-    text = [f.name for f in ds.dataset(path, partitioning="hive").schema if _is_text(f.type)]
+    text = [f.name for f in open_table(path).schema if _is_text(f.type)]
     return pd.read_parquet(
         path, columns=list(columns), filters=filters, read_dictionary=text
     ).astype(dict.fromkeys(set(text) & set(columns), "category"))
@@ -101,9 +106,7 @@ def read_chains(
     whose rows are not together (never in a run's tables) is a ValueError naming the table.
     """
     path = Path(path)
-    if not path.exists():
-        raise ValueError(f"{path}: no such table")
-    dataset = ds.dataset(path, partitioning="hive")
+    dataset = open_table(path)
     missing = [c for c in columns if c not in dataset.schema.names]
     if missing:
         raise ValueError(f"phi_trace: the taps table {path} has no column {missing[0]}")
