@@ -5,7 +5,10 @@ very inelastic taps lock a pour into one packing (or a short cycle), so successi
 are correlated and only the spread between pours gives honest error bars. A pour's record keeps,
 for its kept taps (the first `transient` dropped), the count n, mean and sum of squared
 deviations M2 of phi, phi_rigid, V and V_rigid; pooled moments of many pours follow exactly from
-these (Chan et al.'s parallel update), so a summary never needs the per-tap tables again.
+these (Chan et al.'s parallel update), so a summary never needs the per-tap tables again. It also
+keeps every kept tap's V_rigid (TAP_VOLUMES), for the summaries that need the taps' distribution
+itself (a histogram, a canonical fit): records made before that column existed lack it, and
+``tap_volumes`` then gives a pour's volumes only when it kept one tap (its mean).
 
 Units: sigma = 1 (V in sigma^2), phi dimensionless, time in sqrt(sigma / g).
 """
@@ -13,14 +16,16 @@ Units: sigma = 1 (V in sigma^2), phi dimensionless, time in sqrt(sigma / g).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 import pandas as pd
+from numpy.typing import NDArray
 
 MOMENTS = ("phi", "phi_rigid", "V", "V_rigid")  # per-tap columns whose moments a record keeps
 PACKING_DECIMALS = 3  # V_rigid rounded to 1e-3 sigma^2 names a packing
+TAP_VOLUMES = "V_rigid_taps"  # the kept taps' V_rigid in order, space-separated
 
 
 def lag1(values: Sequence[float]) -> float:
@@ -54,6 +59,34 @@ def packings(v_rigid: Sequence[float]) -> str:
     return " ".join(f"{v:.{PACKING_DECIMALS}f}" for v in rounded)
 
 
+def format_volumes(values: Sequence[float]) -> str:
+    """Volumes as text, space-separated, each the shortest decimal that reads back bit for bit
+    (repr): a frictionless V_rigid lies on the model's lattice to ~1e-14 sigma^2, and a fixed
+    number of decimals would move it off by the rounding."""
+    return " ".join(repr(float(v)) for v in values)
+
+
+def tap_volumes(pour: Mapping[str, Any]) -> NDArray[np.float64] | None:
+    """The kept taps' V_rigid of one pour record (sigma^2), in tap order.
+
+    From its TAP_VOLUMES text; a record made before that column existed (missing or empty)
+    gives its V_rigid_mean when it kept one tap (one tap is exactly its mean), else None (the
+    taps are not recoverable from the moments). A text whose count differs from `kept` is a
+    ValueError naming the column."""
+    text = pour.get(TAP_VOLUMES)
+    kept = pour.get("kept")
+    if isinstance(text, str) and text.strip():
+        values = np.array([float(v) for v in text.split()])
+        if kept is not None and not pd.isna(kept) and len(values) != int(kept):
+            raise ValueError(f"{TAP_VOLUMES}: {len(values)} volumes for kept = {int(kept)} taps")
+        return values
+    if kept is not None and not pd.isna(kept) and int(kept) == 1:
+        mean = pour.get("V_rigid_mean")
+        if mean is not None and not pd.isna(mean):
+            return np.array([float(mean)])
+    return None
+
+
 def pour_record(taps: pd.DataFrame, transient: int) -> dict[str, Any]:
     """Record of one pour from its per-tap table (the runner's taps.parquet rows).
 
@@ -77,6 +110,7 @@ def pour_record(taps: pd.DataFrame, transient: int) -> dict[str, Any]:
         "overlap_bias": float((kept.phi - kept.phi_rigid).mean()),
         "max_settled_overlap": float(overlaps.max()),
         "packings": packings(kept.V_rigid),
+        TAP_VOLUMES: format_volumes(kept.V_rigid),
         "n_distinct": int(kept.V_rigid.round(PACKING_DECIMALS).nunique()),
         "phi_last": float(last.phi),
         "phi_rigid_last": float(last.phi_rigid),
@@ -127,10 +161,18 @@ def within_share(pours: pd.DataFrame, column: str) -> float:
 
 def jackknife_se(pours: pd.DataFrame, stat: Callable[[pd.DataFrame], float]) -> float:
     """Standard error of stat(pours) by leaving out one pour at a time; NaN below two pours."""
-    k = len(pours)
+    if len(pours) < 2:
+        return math.nan
+    return jackknife_spread([stat(pours.drop(index=i)) for i in pours.index])
+
+
+def jackknife_spread(leave_one_out: Sequence[float]) -> float:
+    """Jackknife standard error from the k leave-one-out values of a statistic,
+    sqrt((k - 1) / k sum (theta_i - mean theta)^2); NaN below two values."""
+    loo = np.asarray(leave_one_out, dtype=float)
+    k = len(loo)
     if k < 2:
         return math.nan
-    loo = np.array([stat(pours.drop(index=i)) for i in pours.index])
     return float(math.sqrt((k - 1) / k * ((loo - loo.mean()) ** 2).sum()))
 
 

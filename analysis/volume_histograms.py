@@ -11,6 +11,7 @@ columns (off the lattice) spread over the bins between.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd
@@ -41,6 +42,38 @@ def lattice_edges(
     return v_states[0] + width * np.arange(k_lo, (hi - v_states[0]) / width + 1.0)
 
 
+def grouped_histograms(
+    frame: pd.DataFrame, edges: ArrayLike, keys: Sequence[str], volume: str = "V"
+) -> pd.DataFrame:
+    """Fraction of rows per volume bin of every group of ``keys`` (sorted by group and bin).
+
+    Columns: the keys, bin (0-based), V_lo and V_hi (the bin's edges, sigma^2), count, fraction
+    (count / rows of the group, so a group's fractions sum to 1 when every ``volume`` lies
+    within the edges).
+    """
+    e = np.asarray(edges, dtype=float)
+    keys = list(keys)
+    parts = []
+    for key, grp in frame.groupby(keys, sort=True):
+        v = grp[volume].to_numpy(float)
+        counts, _ = np.histogram(v, bins=e)
+        part = pd.DataFrame(
+            {
+                "bin": np.arange(len(counts), dtype=np.int64),
+                "V_lo": e[:-1],
+                "V_hi": e[1:],
+                "count": counts.astype(np.int64),
+                "fraction": counts / v.size,
+            }
+        )
+        for name, value in reversed(list(zip(keys, key, strict=True))):
+            part.insert(0, name, value)
+        parts.append(part)
+    if not parts:
+        return pd.DataFrame(columns=[*keys, "bin", "V_lo", "V_hi", "count", "fraction"])
+    return pd.concat(parts, ignore_index=True)
+
+
 def histogram_table(taps: pd.DataFrame, edges: ArrayLike) -> pd.DataFrame:
     """Fraction of taps per volume bin, per (gamma_nominal, frictional), instances pooled.
 
@@ -48,27 +81,5 @@ def histogram_table(taps: pd.DataFrame, edges: ArrayLike) -> pd.DataFrame:
     count, fraction (count / taps of the group, so a group's fractions sum to 1 when every volume
     lies within the edges).  One row per bin of every group present, sorted by group and bin.
     """
-    e = np.asarray(edges, dtype=float)
-    parts = []
-    for (gamma, frictional), grp in taps.groupby(
-        [taps["gamma_nominal"], taps["frictional"].astype(bool)], sort=True
-    ):
-        v = grp["V"].to_numpy(float)
-        counts, _ = np.histogram(v, bins=e)
-        parts.append(
-            pd.DataFrame(
-                {
-                    "gamma_nominal": gamma,
-                    "frictional": bool(frictional),
-                    "bin": np.arange(len(counts), dtype=np.int64),
-                    "V_lo": e[:-1],
-                    "V_hi": e[1:],
-                    "count": counts.astype(np.int64),
-                    "fraction": counts / v.size,
-                }
-            )
-        )
-    if not parts:
-        columns = ["gamma_nominal", "frictional", "bin", "V_lo", "V_hi", "count", "fraction"]
-        return pd.DataFrame(columns=columns)
-    return pd.concat(parts, ignore_index=True)
+    frame = taps.assign(frictional=taps["frictional"].astype(bool))
+    return grouped_histograms(frame, edges, ["gamma_nominal", "frictional"])

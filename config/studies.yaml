@@ -238,3 +238,31 @@ studies:
     pours: {first_seed: 1001, count: 20}
     failures: {allowed: 1000}
     resources: {runtime: 720}
+
+  # Fig. 5 of the paper (H = 1.846, N = 24, both frictions, Gamma = 1.9, 5.1, 14.4) from
+  # independent pours (docs/reproduction.md: one deterministic chain stays near one packing):
+  # 200 pours x (2 transient + 5 kept taps) = 1000 kept taps per histogram, as the paper's, for
+  # LIGGGHTS at the accurate preset and for Box2D at the paper's settings (hard_vs_soft's
+  # `box2d`). Every kept tap's V_rigid is in the pour's record (V_rigid_taps). ~4.3 core-hours
+  # of taps (3.6 LIGGGHTS, 0.7 Box2D; docs/reproduction.md); a LIGGGHTS cell at Gamma = 14.4 is
+  # ~1.5 h.
+  fig5_pours:
+    description: >
+      Steady-state V_rigid histograms of independent pours (a fresh pour, 2 transient taps, 5
+      kept) per (setting, mu, Gamma) at the paper's Fig. 5 scene; for frictionless pours the
+      canonical lam_chi (ML over every kept tap, jackknife s.e. over pours) with its G-test, and
+      the share of taps in the densest state.
+    taps: 7
+    transient: 2
+    volume: rigid
+    settings:
+      # the accurate preset's knobs are those of paired_pours' E4e+08_dt0.05
+      accurate: {engine: liggghts, preset: accurate}
+      box2d: {engine: box2d}
+    cells:
+      - {H: 1.846, mu: [0.5, 1.0e-5], gamma: [1.9, 5.1, 14.4]}
+    pours: {first_seed: 1001, count: 200}
+    # a Box2D frictional pour may not come to rest (2 of 100 at Gamma = 10 in hard_vs_soft): it
+    # is replaced by the next seed, so every cell has 200 pours
+    failures: {allowed: 20, replace: true}
+    resources: {runtime: 240}

@@ -11,6 +11,7 @@ and a pour rerun from its seed gives the same packing.
 from __future__ import annotations
 
 import copy
+import csv
 import math
 import os
 import subprocess
@@ -71,6 +72,7 @@ def test_default_studies_expand_to_their_cells():
         # the paper's Box2D in every cell, 9 Box2D and 1 LIGGGHTS ablation at 1.846
         "hard_vs_soft": 8 + 10 * 4,
         "own_time_step": 8,  # paired_pours' accurate setting with dt from the cell's Gamma
+        "fig5_pours": 2 * 6,  # LIGGGHTS accurate and Box2D, both mu x Gamma = 1.9, 5.1, 14.4
     }
     hard = studies["hard_vs_soft"]
     plans = {(c.setting, c.cell[:6]): c.pours.count for c in hard.cells}
@@ -247,6 +249,36 @@ def test_cache_rows_read_back_bit_for_bit(tmp_path):
     assert back.phi_rigid_mean.tolist() == [r["phi_rigid_mean"] for r in rows]
     assert back.failure.tolist() == [r["failure"] for r in rows]
     assert back.packings.iloc[0] == "13.535 13.577" and back.phi_autocorr1.isna().all()
+
+
+def test_a_cache_of_the_columns_before_tap_volumes_resumes_and_is_upgraded(tmp_path):
+    """A cache written before V_rigid_taps existed is read (that column empty), and the next
+    appended row first rewrites it under today's header with every old cell unchanged."""
+    c = one_cell()
+    path = tmp_path / "cache.csv"
+    older = [col for col in cache.COLUMNS if col not in cache.ADDED]
+    key = {"study": "s", "setting": c.setting, "cell": c.cell, "fingerprint": c.fingerprint()}
+    old = key | {"seed": 11, "phi_rigid_mean": 0.1 + 0.2, "kept": 1, "failure": "a, b"}
+    with open(path, "w", newline="") as fh:
+        csv.writer(fh, lineterminator="\n").writerows([older, [old.get(k, "") for k in older]])
+    before = path.read_text().splitlines()[1]
+    rows = cache.read_rows(path, c)
+    assert list(rows.columns) == cache.COLUMNS and rows.V_rigid_taps.tolist() == [""]
+    assert rows.phi_rigid_mean.tolist() == [0.1 + 0.2] and rows.failure.tolist() == ["a, b"]
+    cache.append_row(path, key | {"seed": 12, "kept": 2, "V_rigid_taps": "13.5 13.25"})
+    lines = path.read_text().splitlines()
+    assert lines[0] == ",".join(cache.COLUMNS)
+    # the old row: the same cells, one empty cell more where the column was added
+    at = cache.COLUMNS.index("V_rigid_taps")
+    cells = next(csv.reader([lines[1]]))
+    assert cells[:at] + cells[at + 1 :] == next(csv.reader([before])) and cells[at] == ""
+    back = cache.read_rows(path, c)
+    assert back.seed.tolist() == [11, 12] and back.V_rigid_taps.tolist() == ["", "13.5 13.25"]
+    assert back.phi_rigid_mean.iloc[0] == 0.1 + 0.2
+    # a header of no version is still refused
+    (tmp_path / "other.csv").write_text("study,seed\n")
+    with pytest.raises(StudyError, match="cache columns differ"):
+        cache.read_rows(tmp_path / "other.csv", c)
 
 
 def test_a_line_cut_by_a_kill_is_dropped_before_appending(tmp_path):
@@ -766,6 +798,7 @@ def tiny_studies() -> dict:
             "pours": {"first_seed": 1, "count": 1},
         },
         "hard_vs_soft": tiny_hard_vs_soft(),
+        "fig5_pours": tiny_fig5_pours(),
     }
 
 
@@ -779,6 +812,24 @@ def tiny_hard_vs_soft() -> dict:
         "settings": {"box2d": {}, "reversed": {"box2d": {"body_order": "reversed"}}},
         "cells": [{"H": 1.846, "mu": 0.5, "gamma": 3.0, "pours": {"count": 2}}],
         "pours": {"first_seed": 1001, "count": 1},
+    }
+
+
+def tiny_fig5_pours() -> dict:
+    """The fig5_pours study at N = 8: its two settings, both mu at Gamma = 1.9, 2 pours of one
+    transient and 2 kept taps (seconds)."""
+    return {
+        "gamma_max": 5.0,
+        "taps": 3,
+        "transient": 1,
+        "volume": "rigid",
+        "defaults": {"N": 8, "disk_mass": 1.0},
+        "settings": {
+            "accurate": {"engine": "liggghts", "preset": "accurate"},
+            "box2d": {"engine": "box2d"},
+        },
+        "cells": [{"H": 1.846, "mu": [0.5, 1e-5], "gamma": 1.9}],
+        "pours": {"first_seed": 1001, "count": 2},
     }
 
 
@@ -821,6 +872,8 @@ def test_every_study_target_runs_at_tiny_size(tmp_path):
     loose, dense = (8 * math.pi / 4 / bowles_ashwin.exact_volume(8, k, 1.846) for k in (7, 0))
     assert hard.loc["box2d"].pours == 2
     assert loose - 1e-9 <= hard.loc["box2d"].phi_rigid_mean <= dense + 1e-9
+    steady = pd.read_csv(out / "fig5_pours" / "fig5_pours.csv")
+    assert sorted(steady.setting) == ["accurate"] * 2 + ["box2d"] * 2 and (steady.taps == 4).all()
 
 
 @pytest.mark.workflow

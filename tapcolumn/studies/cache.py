@@ -7,6 +7,10 @@ starts, so a kill loses at most the pour that was running; a last line cut short
 dropped by `repair` before anything is appended. Every row carries the fingerprint of the physics
 that made it (CellSpec.fingerprint): a cache made under other knobs is refused, not mixed in.
 Floats are written with repr (shortest round trip), so a row reads back bit for bit.
+
+A cache written before a column was added (ADDED) is read with that column empty, and is
+rewritten with today's header, its rows unchanged, before the next row is appended (`upgrade`):
+a study stopped under the old columns resumes without rerunning a pour.
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ from typing import Any
 
 import pandas as pd
 
-from analysis.pour_stats import MOMENTS
+from analysis.pour_stats import MOMENTS, TAP_VOLUMES
 from tapcolumn import config as cfg
 from tapcolumn.studies.spec import CellSpec, StudyError, name_of
 
@@ -59,6 +63,7 @@ MEASURED = [
     "max_settled_overlap",
     "n_distinct",
     "packings",
+    TAP_VOLUMES,
     "phi_last",
     "phi_rigid_last",
     "gap_code_last",
@@ -73,6 +78,9 @@ MEASURED = [
 ]
 TIMING = ["wall_seconds", "engine_cpu_seconds", "host", "load_start"]
 COLUMNS = [*KEYS, *KNOBS, *FACTS, "failure", *MEASURED, *TIMING]
+# columns added since the first version of the cache, newest last: a cache whose header is
+# COLUMNS without the last k of them is an older version, read and upgraded, not refused
+ADDED = [TAP_VOLUMES]
 TEXT = {
     "study",
     "setting",
@@ -84,6 +92,7 @@ TEXT = {
     "scene",
     "failure",
     "packings",
+    TAP_VOLUMES,
     "gap_code_last",
     "host",
 }
@@ -99,8 +108,46 @@ def _cell(value: Any) -> str:
     return " ".join(str(value).split()) if isinstance(value, str) else str(value)
 
 
-def _header() -> str:
-    return ",".join(COLUMNS) + "\n"
+def _header(columns: list[str] = COLUMNS) -> str:
+    return ",".join(columns) + "\n"
+
+
+def _older_headers() -> list[str]:
+    """The headers of the cache's earlier versions (COLUMNS without the newest added ones)."""
+    return [
+        _header([c for c in COLUMNS if c not in ADDED[k:]]) for k in range(len(ADDED) - 1, -1, -1)
+    ]
+
+
+def _known_header(path: Path) -> str:
+    """The file's header line if it is this version's or an earlier one's, else StudyError."""
+    with path.open() as fh:
+        header = fh.readline()
+    if header != _header() and header not in _older_headers():
+        raise StudyError(
+            f"{path}: cache columns differ from this version's (move the file away to start over)"
+        )
+    return header
+
+
+def upgrade(path: Path) -> bool:
+    """Rewrite a cache of an earlier version with today's header, every row's cells unchanged
+    (the added columns empty); True if it was rewritten. Atomic: a kill leaves the old file."""
+    if not path.is_file() or path.stat().st_size == 0 or _known_header(path) == _header():
+        return False
+    with path.open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=COLUMNS, restval="", lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    scratch = path.with_name(path.name + ".upgrade")
+    with open(scratch, "w") as fh:
+        fh.write(buf.getvalue())
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(scratch, path)
+    return True
 
 
 def repair(path: Path) -> int:
@@ -122,6 +169,7 @@ def append_row(path: Path, row: Mapping[str, Any]) -> None:
     if extra:
         raise StudyError(f"{path}: row has keys the cache does not know: {', '.join(extra)}")
     path.parent.mkdir(parents=True, exist_ok=True)
+    upgrade(path)
     buf = io.StringIO()
     csv.writer(buf, lineterminator="\n").writerow([_cell(row.get(c)) for c in COLUMNS])
     fresh = not path.exists() or path.stat().st_size == 0
@@ -140,16 +188,17 @@ def read_table(path: Path) -> pd.DataFrame:
 
 
 def read_rows(path: Path, spec: CellSpec) -> pd.DataFrame:
-    """The cached rows of spec's (setting, cell); StudyError when they were made by other physics
-    or another version of the cache, naming the file and what differs."""
+    """The cached rows of spec's (setting, cell), in today's columns (an earlier version's file:
+    the columns added since empty); StudyError when they were made by other physics or by an
+    unknown version of the cache, naming the file and what differs."""
     if not path.is_file() or path.stat().st_size == 0:
         return pd.DataFrame(columns=COLUMNS)
-    header = path.open().readline()
-    if header != _header():
-        raise StudyError(
-            f"{path}: cache columns differ from this version's (move the file away to start over)"
-        )
+    _known_header(path)
     rows = read_table(path)
+    for col in ADDED:
+        if col not in rows:
+            rows[col] = "" if col in TEXT else math.nan
+    rows = rows[COLUMNS]
     rows = rows[rows.setting.astype(str) == spec.setting]
     stale = rows[rows.fingerprint != spec.fingerprint()]
     if len(stale):

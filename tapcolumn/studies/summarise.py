@@ -50,6 +50,13 @@ OUTPUTS = {
     "cost_vs_n": ["cost_vs_n.csv", "cost_vs_n.md"],
     "engine_speed": ["engine_speed.csv", "engine_speed.md"],
     "hard_vs_soft": ["hard_vs_soft.csv", "hard_vs_soft_ablations.csv", "hard_vs_soft.md"],
+    "fig5_pours": [
+        "fig5_pours.csv",
+        "fig5_pours_histograms.csv",
+        "fig5_pours.md",
+        "fig5_pours.png",
+        "fig5_pours.pdf",
+    ],
 }
 # the studies whose runs each target summarises (cross_engine: the check and its ablation)
 STUDIES = {name: [name] for name in OUTPUTS}
@@ -74,6 +81,12 @@ STORED = {
         "hard_vs_soft_ablations.csv": None,
         "hard_vs_soft.md": None,
         "runs.csv": "hard_vs_soft_runs.csv",
+    },
+    "fig5_pours": {
+        "fig5_pours.csv": None,
+        "fig5_pours_histograms.csv": None,
+        "fig5_pours.md": None,
+        "runs.csv": "fig5_pours_runs.csv",
     },
 }
 # hard_vs_soft compares with paired_pours' runs without depending on them (the soft runs take
@@ -355,6 +368,78 @@ def hard_vs_soft(
     (out / "hard_vs_soft.md").write_text("\n".join(lines) + "\n")
 
 
+def _opt(value: float, fmt: str) -> str:
+    return format(value, fmt) if np.isfinite(value) else "-"
+
+
+def steady_table(table: pd.DataFrame) -> str:
+    """Markdown table of the fig5_pours summary, one line per (setting, mu, Gamma)."""
+    lines = [
+        "| setting | engine | μ | Γ | pours (failed) | taps | states | densest share "
+        "| λχ ± s.e. jackknife (Fisher) | G-test p: every tap / one per pour | paper λχ "
+        "| CPU s/tap |",
+        "|---|---|---:|---:|---:|---:|---:|---|---|---|---:|---:|",
+    ]
+    for r in table.itertuples():
+        lam = (
+            f"{r.lam_chi:.3f} ± {_opt(r.lam_chi_se, '.3f')} ({_opt(r.lam_chi_se_fisher, '.3f')})"
+            if np.isfinite(r.lam_chi)
+            else "-"
+        )
+        p = (
+            f"{_opt(r.p, '.2g')} / {_opt(r.p_one_per_pour, '.2g')}"
+            if np.isfinite(r.lam_chi)
+            else "-"
+        )
+        lines.append(
+            f"| {r.setting} | {r.engine} | {r.mu:g} | {r.gamma:g} | {r.pours} ({r.failed_pours}) "
+            f"| {r.taps} | {_opt(r.states, '.0f')} | {_pm(r.densest_share, r.densest_share_se, 3)} "
+            f"| {lam} | {p} | {_opt(r.paper_lam_chi, '.2f')} | {_opt(r.cpu_per_tap, '.3g')} |"
+        )
+    return "\n".join(lines)
+
+
+def fig5_pours(runs: pd.DataFrame, record: Mapping[str, Any], out: Path) -> None:
+    """Fig. 5 from independent pours: per (setting, mu, Gamma) the kept taps' V_rigid histogram
+    on the model's lattice, the canonical lam_chi fit (jackknife s.e. over pours) with its
+    G-test, and the share of taps in the densest state; the table, the histograms, the figure."""
+    from analysis.figures.fig5_pours import fig5_pours as plot
+
+    taps, _ = pour_canonical.kept_taps(runs)
+    table = pour_canonical.steady_state_table(runs)
+    hist = pour_canonical.steady_histograms(taps, table)
+    table.to_csv(out / "fig5_pours.csv", index=False)
+    hist.to_csv(out / "fig5_pours_histograms.csv", index=False)
+    cell = _first_cell(record)
+    kept = cell["taps"] - cell["transient"]
+    skipped = int(table.pours_without_taps.sum())
+    lines = [
+        "# Fig. 5 from independent pours",
+        "",
+        f"A fresh pour, {cell['transient']} transient taps and {kept} kept per pour; the "
+        "histogram of the kept taps' rigid volume V_rigid (bins a quarter of the lattice spacing, "
+        "an allowed V_M at the centre of every fourth). λχ: maximum likelihood over every kept "
+        "tap of the frictionless pours; its s.e. by jackknife over pours (the taps of one pour "
+        "are correlated), the Fisher s.e. (every tap counted as independent) in brackets. G-test "
+        "of the taps' states against the fitted canonical pmf on every tap (as the paper's, taps "
+        "not independent) and on the last kept tap of each pour (independent, λχ refitted). "
+        "Densest share: taps whose nearest lattice state is the all-zigzag column (M = 0), "
+        "jackknife s.e.; states: distinct nearest lattice states. Total "
+        f"{runs.wall_seconds.sum():.0f} s of engine runs (wall).",
+        "",
+    ]
+    if skipped:
+        lines += [
+            f"{skipped} pours were recorded before the pour record kept each tap's volume "
+            "(V_rigid_taps) and kept more than one tap: their taps are not recoverable and they "
+            "are left out (column pours_without_taps).",
+            "",
+        ]
+    lines += steady_table(table).split("\n")
+    (out / "fig5_pours.md").write_text("\n".join(lines) + "\n")
+    plot(hist, table, out / "fig5_pours")
+
+
 # the paper's Fig. 5 measurement: H = 1.846, N = 24, frictionless
 LAM_CHI_H = 1.846
 # config/histograms.yaml's runs (`--config engine=... run=...`): the paper's own measurement
@@ -402,6 +487,7 @@ SUMMARIES = {
     "cost_vs_n": cost_vs_n,
     "engine_speed": engine_speed,
     "hard_vs_soft": hard_vs_soft,
+    "fig5_pours": fig5_pours,
 }
 
 

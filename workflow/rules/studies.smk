@@ -1,6 +1,7 @@
 # The long studies (config/studies.yaml, schema workflow/schemas/studies.schema.yaml) as targets:
 #   snakemake accuracy_cost | paired_pours | cross_engine | jitter_exploration | cost_vs_n
-#             | engine_speed | hard_vs_soft | studies   [--profile workflow/profiles/slurm]
+#             | engine_speed | hard_vs_soft | fig5_pours | studies
+#             [--profile workflow/profiles/slurm]
 # One job per (study, setting, cell) runs its pours through the workflow's runner and caches one
 # row per pour (results/studies/<study>/cache/), so a stopped study resumes where it stopped;
 # an adaptive plan runs its rounds inside that job (tapcolumn/studies/cell.py says why).
