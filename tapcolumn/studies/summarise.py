@@ -507,7 +507,7 @@ def own_time_step(
     bootstrap, as the presets' errors), the paired difference from accurate at the ceiling dt
     (SOFT_ACCURATE) and the CPU per tap of both."""
     columns = ["setting", "H", "mu", "N", "gamma", "pours", "phi_rigid_mean", "phi_rigid_sem"]
-    columns += ["phi_inf", "error_rigid", "error_rigid_sem", "cpu_per_tap"]
+    columns += ["phi_inf", "error_rigid", "error_rigid_sem", "cpu_per_tap", "steps_per_tap"]
     columns += ["vs_ceiling", "vs_ceiling_se", "paired_pours"]
     soft = fill_legacy_scene(soft) if soft is not None else pd.DataFrame(columns=stats.MATCH)
     rows = []
@@ -521,8 +521,10 @@ def own_time_step(
         ok = stats.succeeded(both)
         by = {s: g.set_index("seed").phi_rigid_mean for s, g in ok.groupby("setting")}
         d = stats.paired_difference(by[OWN_DT_SETTING], by[stats.SOFT_ACCURATE])
+        steps = ok.groupby("setting").steps_per_tap.mean()  # every tap of a pour, as cpu_per_tap
         for r in pair.assign(N=n).to_dict("records"):
             own_row = r["setting"] == OWN_DT_SETTING
+            r["steps_per_tap"] = float(steps.get(r["setting"], np.nan))
             r["vs_ceiling"], r["vs_ceiling_se"] = (d["mean"], d["se"]) if own_row else (0.0, 0.0)
             r["paired_pours"] = d["n"]
             rows.append({c: r.get(c) for c in columns})
