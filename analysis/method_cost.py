@@ -22,7 +22,9 @@ CELL = ["H", "mu", "gamma"]
 
 def _summarise(errors: pd.DataFrame, method: str) -> pd.DataFrame:
     rows = []
-    for setting, g in errors.reset_index(drop=True).groupby("setting", sort=False):
+    # a setting none of whose pours ran through (e.g. never came to rest) has no error
+    ran = errors.dropna(subset=["error"]).reset_index(drop=True)
+    for setting, g in ran.groupby("setting", sort=False):
         worst = g.loc[g.error.abs().idxmax()]
         rows.append(
             {

@@ -457,7 +457,7 @@ LAM_CHI_H = 1.846
 # config/histograms.yaml's runs (`--config engine=... run=...`): the paper's own measurement
 LAM_CHI_CHAINS = {
     "histograms_box2d": "Box2D, the paper's settings: one chain of 1000 steady taps",
-    "histograms_liggghts": "LIGGGHTS `accurate`: one chain of 1000 steady taps",
+    "histograms_liggghts": "LIGGGHTS `accurate`: one chain of 200 steady taps",
 }
 LAM_CHI_SOURCES = {
     ("box2d", stats.HARD_PAPER): "Box2D, the paper's settings: independent pours",
