@@ -64,4 +64,3 @@ def test_lam_chi_table_lists_the_paper_beside_each_source_by_gamma():
     assert body == ["1.9", "3", "5.1", "14.4"]
     assert "0.400 ± 0.010 (100, p = 0.5)" in lines[3]
     assert lines[2].endswith("| 0.52 |")
-
