@@ -92,6 +92,20 @@ def test_status_command_prints_the_run_and_a_line_per_chain(tmp_path, capsys):
     assert "running seg1 (4/8)" in out[2]
 
 
+def test_status_into_a_reader_that_stops_early_exits_quietly(tmp_path):
+    """`tapcolumn status RUN | head -1`: the first line reaches the reader, and the closed pipe
+    is no traceback and no failure."""
+    synthetic_run(tmp_path / "results" / "smoke", time.time())
+    cmd = [sys.executable, "-m", "tapcolumn", "status", "smoke", "--results"]
+    cmd.append(str(tmp_path / "results"))
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    first = proc.stdout.readline()
+    proc.stdout.close()  # the reader stops after one line, before the command has written all
+    err = proc.stderr.read()
+    assert proc.wait(timeout=60) == 0 and first.startswith("run smoke:")
+    assert "Traceback" not in err and "BrokenPipe" not in err, err
+
+
 def test_status_counts_each_scenes_own_instances(tmp_path, capsys):
     """smoke.yaml with 3 instances of its frictionless scene: 2 + 6 chains of 18 (ramp) and 7
     (steady) taps, 100 taps to do, and a line for each chain."""
