@@ -11,6 +11,7 @@ fitted probabilities of every allowed state for drawing beside the observed hist
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd
@@ -47,23 +48,23 @@ def fit_table(taps: pd.DataFrame, transient: int | None = None) -> pd.DataFrame:
     """
     steady = steady_taps(taps, transient)
     steady = steady[~steady["frictional"].astype(bool)]
-    keys = list(FIT_KEYS)
+    fits = fits_by(steady, FIT_KEYS, "V")
+    columns = [*FIT_KEYS, "lam_chi", "lam_chi_err", "n", "G", "dof", "p"]
+    return fits[columns].rename(columns={"gamma_nominal": "gamma"})
+
+
+def fits_by(frame: pd.DataFrame, keys: Sequence[str], volume: str) -> pd.DataFrame:
+    """The canonical fit (analysis.ensemble_tests.canonical_gof) of the volumes in column
+    ``volume`` of every group of ``keys``, sorted; ``keys`` include H and N. Columns: the keys,
+    n (volumes), lam_chi, lam_chi_err, G, dof, p."""
     rows = []
-    for key, grp in steady.groupby(keys, sort=True):
-        gof = et.canonical_gof(grp["V"].to_numpy(float), int(key[3]), float(key[2]))
-        rows.append(
-            {
-                **dict(zip(keys, key, strict=True)),
-                "lam_chi": gof["lam_chi"],
-                "lam_chi_err": gof["lam_chi_err"],
-                "n": int(gof["n"]),
-                "G": gof["G"],
-                "dof": int(gof["dof"]),
-                "p": gof["p"],
-            }
-        )
-    columns = [*keys, "lam_chi", "lam_chi_err", "n", "G", "dof", "p"]
-    return pd.DataFrame(rows, columns=columns).rename(columns={"gamma_nominal": "gamma"})
+    for key, grp in frame.groupby(list(keys), sort=True, dropna=False):
+        fields = dict(zip(keys, key, strict=True))
+        gof = et.canonical_gof(grp[volume].to_numpy(float), int(fields["N"]), float(fields["H"]))
+        rows.append(fields | {k: gof[k] for k in ("lam_chi", "lam_chi_err", "G", "p")})
+        rows[-1] |= {"n": int(gof["n"]), "dof": int(gof["dof"])}
+    columns = [*keys, "n", "lam_chi", "lam_chi_err", "G", "dof", "p"]
+    return pd.DataFrame(rows, columns=columns)
 
 
 def fitted_pmfs(fits: pd.DataFrame) -> pd.DataFrame:

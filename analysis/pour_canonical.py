@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 from analysis import bowles_ashwin as ba
 from analysis import ensemble_tests as et
 from analysis import volume_histograms as vh
+from analysis.canonical_fits import fits_by
 from analysis.pour_stats import jackknife_spread, tap_volumes
 from analysis.studies import failed, succeeded
 
@@ -49,12 +50,7 @@ def pour_fits(
     pour in the hard_vs_soft and paired_pours protocols: its V_rigid)."""
     ok = succeeded(runs)
     ok = ok[ok.mu < FRICTIONLESS_MU]
-    rows = []
-    for key, grp in ok.groupby(list(keys), sort=True, dropna=False):
-        fields = dict(zip(keys, key, strict=True))
-        gof = et.canonical_gof(grp[volume].to_numpy(float), int(fields["N"]), float(fields["H"]))
-        rows.append({**fields, **{k: gof[k] for k in ("n", "lam_chi", "lam_chi_err", "G", "p")}})
-    return pd.DataFrame(rows, columns=[*keys, "n", "lam_chi", "lam_chi_err", "G", "p"])
+    return fits_by(ok, keys, volume)[[*keys, "n", "lam_chi", "lam_chi_err", "G", "p"]]
 
 
 def _fit(lam: float, err: float, n: float, p: float) -> str:
