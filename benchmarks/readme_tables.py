@@ -13,10 +13,7 @@ from pathlib import Path
 import pandas as pd
 
 from analysis import presets, studies
-from analysis.canonical_fits import steady_chain_markdown
 from analysis.law_change import law_change, law_change_table
-from analysis.method_cost import method_cost_table, method_costs
-from analysis.pour_canonical import lam_chi_table
 from analysis.settle_creep import creep_summary, creep_table
 from analysis.tap_memory import memory_summary, memory_table
 from tapcolumn import config as cfg
@@ -24,10 +21,6 @@ from tapcolumn.studies import summarise
 
 REPO = Path(__file__).resolve().parent.parent
 DATA = REPO / "data" / "studies"
-CHAIN_METHODS = {
-    "histograms_box2d": "Box2D (paper's)",
-    "histograms_liggghts": "LIGGGHTS `accurate`",
-}
 
 
 def replace_table(text: str, table: str) -> str:
@@ -63,32 +56,10 @@ def main() -> int:
     text = replace_table(text, summarise.hard_table(pd.read_csv(DATA / "hard_vs_soft.csv")))
     ablations = pd.read_csv(DATA / "hard_vs_soft_ablations.csv")
     text = replace_table(text, summarise.ablation_table(ablations))
-    for table in hard_vs_soft_paper_tables(builtin):
+    for table in summarise.paper_number_tables(DATA, builtin):
         text = replace_table(text, table)
     hard.write_text(text)
     return 0
-
-
-def hard_vs_soft_paper_tables(builtin: dict) -> list[str]:
-    """docs/hard_vs_soft.md's tables of the paper's own numbers and of accuracy against cost:
-    the steady chains, lambda chi from every source, every method against the rigid limit."""
-    chains = pd.read_csv(DATA / "histogram_chains.csv")
-    hard_runs = pd.read_csv(DATA / "hard_vs_soft_runs.csv")
-    soft_runs = pd.read_csv(DATA / "paired_pours_runs.csv")
-    lam_chi = summarise.lam_chi_sources(hard_runs, soft_runs, chains)
-    pours = pd.read_csv(DATA / "paired_pours.csv")
-    costs = method_costs(
-        pours,
-        pd.read_csv(DATA / "hard_vs_soft.csv"),
-        pd.read_csv(DATA / "hard_vs_soft_ablations.csv"),
-    )
-    labels = {k: f"`{v}`" for k, v in presets.setting_presets(pours, builtin).items()}
-    labels[studies.HARD_PAPER] = "the paper's (25 iterations, dt = 0.0031)"
-    return [
-        steady_chain_markdown(chains, CHAIN_METHODS),
-        lam_chi_table(lam_chi),
-        method_cost_table(costs, labels),
-    ]
 
 
 if __name__ == "__main__":

@@ -68,25 +68,13 @@ def test_box2d_frictionless_taps_keep_the_poured_packing_and_soft_taps_do_not():
 def test_doc_paper_number_tables_are_the_stored_data():
     """The steady chains, lambda chi and method-cost tables of the page, regenerated from the
     stored data as benchmarks/readme_tables.py writes them."""
-    from analysis import presets, studies
-    from analysis.canonical_fits import steady_chain_markdown
-    from analysis.method_cost import method_cost_table, method_costs
-    from analysis.pour_canonical import lam_chi_table
     from tapcolumn import config as cfg
     from tapcolumn.studies import summarise
 
     text = DOC.read_text()
-    chains = pd.read_csv(DATA / "histogram_chains.csv")
-    names = {"histograms_box2d": "Box2D (paper's)", "histograms_liggghts": "LIGGGHTS `accurate`"}
-    assert steady_chain_markdown(chains, names) in text
-    runs = [pd.read_csv(DATA / f) for f in ("hard_vs_soft_runs.csv", "paired_pours_runs.csv")]
-    assert lam_chi_table(summarise.lam_chi_sources(*runs, chains)) in text
-    pours = pd.read_csv(DATA / "paired_pours.csv")
-    hard = [pd.read_csv(DATA / f) for f in ("hard_vs_soft.csv", "hard_vs_soft_ablations.csv")]
     builtin = cfg.load_schema()["properties"]["presets"]["default"]
-    labels = {k: f"`{v}`" for k, v in presets.setting_presets(pours, builtin).items()}
-    labels[studies.HARD_PAPER] = "the paper's (25 iterations, dt = 0.0031)"
-    assert method_cost_table(method_costs(pours, *hard), labels) in text
+    for table in summarise.paper_number_tables(DATA, builtin):
+        assert table in text, "regenerate (benchmarks/readme_tables.py)"
 
 
 def test_box2d_frictionless_chains_keep_one_packing_and_the_soft_chain_explores_at_high_gamma():

@@ -19,8 +19,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from analysis import pour_canonical
+from analysis import pour_canonical, presets
 from analysis import studies as stats
+from analysis.canonical_fits import steady_chain_markdown
+from analysis.method_cost import method_cost_table, method_costs
 from tapcolumn.studies.cache import fill_legacy_scene
 from tapcolumn.studies.spec import REPO, STUDIES_DIR
 
@@ -490,6 +492,29 @@ def lam_chi_sources(
     table = pd.concat([chains[cols], fits[cols]], ignore_index=True)
     table["order"] = table.source.map(order)
     return table.sort_values(["gamma", "order"]).drop(columns="order").reset_index(drop=True)
+
+
+CHAIN_METHODS = {
+    "histograms_box2d": "Box2D (paper's)",
+    "histograms_liggghts": "LIGGGHTS `accurate`",
+}
+
+
+def paper_number_tables(data: Path, presets_: Mapping[str, Mapping[str, Any]]) -> list[str]:
+    """docs/hard_vs_soft.md's tables of the paper's own numbers and of accuracy against cost,
+    from the stored tables in ``data``: the steady chains, lambda chi from every source, every
+    method against the rigid limit (soft settings named by the preset they are)."""
+    chains = pd.read_csv(data / "histogram_chains.csv")
+    runs = [pd.read_csv(data / f) for f in ("hard_vs_soft_runs.csv", "paired_pours_runs.csv")]
+    pours = pd.read_csv(data / "paired_pours.csv")
+    hard = [pd.read_csv(data / f) for f in ("hard_vs_soft.csv", "hard_vs_soft_ablations.csv")]
+    labels = {k: f"`{v}`" for k, v in presets.setting_presets(pours, presets_).items()}
+    labels[stats.HARD_PAPER] = "the paper's (25 iterations, dt = 0.0031)"
+    return [
+        steady_chain_markdown(chains, CHAIN_METHODS),
+        pour_canonical.lam_chi_table(lam_chi_sources(*runs, chains)),
+        method_cost_table(method_costs(pours, *hard), labels),
+    ]
 
 
 OWN_DT_SETTING = "E4e+08_dt0.05_own"  # study own_time_step: accurate, dt from the cell's Gamma
