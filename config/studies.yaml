@@ -271,3 +271,24 @@ studies:
     # is replaced by the next seed, so every cell has 200 pours
     failures: {allowed: 20, replace: true}
     resources: {runtime: 240}
+
+  # The reproduction's first piece (issue 19, docs/reproduction.md): the spread of phi_rigid over
+  # independent pours at the two widths no study measured (H = 1.48, N = 18; H = 1.78, N = 22),
+  # which sets those scenes' ramp instances in config/reproduction.yaml; the dt of the ramp's
+  # (Gamma_max = 20), LIGGGHTS at the accurate preset and the paper's Box2D. ~0.5 core-hours.
+  reproduction_spreads:
+    description: >
+      Spread of phi_rigid over independent pours (a fresh pour, 2 transient taps, the third kept)
+      at H = 1.48 and 1.78, both mu, Gamma = 3 and 10, and the ramp instances per scene it asks
+      for (analysis.instance_sizing).
+    taps: 3
+    transient: 2
+    volume: rigid
+    settings:
+      accurate: {engine: liggghts, preset: accurate}
+      box2d: {engine: box2d}
+    cells:
+      - {H: [1.48, 1.78], mu: [0.5, 1.0e-5], gamma: [3.0, 10.0]}
+    pours: {first_seed: 1001, count: 20}
+    failures: {allowed: 20, replace: true}
+    resources: {runtime: 120}

@@ -73,6 +73,7 @@ def test_default_studies_expand_to_their_cells():
         "hard_vs_soft": 8 + 10 * 4,
         "own_time_step": 8,  # paired_pours' accurate setting with dt from the cell's Gamma
         "fig5_pours": 2 * 6,  # LIGGGHTS accurate and Box2D, both mu x Gamma = 1.9, 5.1, 14.4
+        "reproduction_spreads": 2 * 8,  # both engines at H = 1.48, 1.78 x both mu x Gamma = 3, 10
     }
     hard = studies["hard_vs_soft"]
     plans = {(c.setting, c.cell[:6]): c.pours.count for c in hard.cells}
@@ -373,13 +374,14 @@ def test_jackknife_error_of_a_mean_of_equal_pours_is_the_standard_error():
 
 def test_many_pour_summary_reproduces_the_stored_study():
     """The summary of the old paired_pours.py, ported to the runs table, gives the stored tables
-    exactly from the stored runs (the same bootstrap draws, the same fit)."""
+    from the stored runs: the same bootstrap draws, the same fit, to 1e-12 relative (the fit's
+    last digits move with the CPU's floating-point paths: 3 ulp on an AMD EPYC)."""
     runs = cache.read_runs(DATA / "paired_pours_runs.csv")
     summary = summaries.pour_summary(runs, spec.load()["paired_pours"].base_preset)
     stored = pd.read_csv(DATA / "paired_pours.csv")
-    pd.testing.assert_frame_equal(summary[list(stored.columns)], stored, check_exact=True)
+    pd.testing.assert_frame_equal(summary[list(stored.columns)], stored, rtol=1e-12)
     front = pd.read_csv(DATA / "paired_pours_settings.csv")
-    pd.testing.assert_frame_equal(summaries.settings_table(summary), front, check_exact=True)
+    pd.testing.assert_frame_equal(summaries.settings_table(summary), front, rtol=1e-12)
 
 
 def test_stiffness_sweep_is_the_settings_at_the_base_knobs():
@@ -918,6 +920,7 @@ def tiny_studies() -> dict:
             "pours": {"first_seed": 1001, "count": 1},
         },
         "fig5_pours": tiny_fig5_pours(),
+        "reproduction_spreads": tiny_fig5_pours() | {"taps": 2, "volume": "rigid"},
     }
 
 

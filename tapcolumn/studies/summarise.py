@@ -19,10 +19,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from analysis import pour_canonical, presets
+from analysis import instance_sizing, pour_canonical, presets
 from analysis import studies as stats
 from analysis.canonical_fits import steady_chain_markdown
 from analysis.method_cost import method_cost_table, method_costs
+from tapcolumn.config import read_yaml
 from tapcolumn.studies.cache import fill_legacy_scene
 from tapcolumn.studies.spec import REPO, STUDIES_DIR
 
@@ -53,6 +54,7 @@ OUTPUTS = {
     "engine_speed": ["engine_speed.csv", "engine_speed.md"],
     "hard_vs_soft": ["hard_vs_soft.csv", "hard_vs_soft_ablations.csv", "hard_vs_soft.md"],
     "own_time_step": ["own_time_step.csv", "own_time_step.md"],
+    "reproduction_spreads": ["reproduction_spreads.csv", "reproduction_spreads.md"],
     "fig5_pours": [
         "fig5_pours.csv",
         "fig5_pours_histograms.csv",
@@ -86,6 +88,10 @@ STORED = {
         "runs.csv": "hard_vs_soft_runs.csv",
     },
     "own_time_step": {"own_time_step.csv": None, "runs.csv": "own_time_step_runs.csv"},
+    "reproduction_spreads": {
+        "reproduction_spreads.csv": None,
+        "runs.csv": "reproduction_spreads_runs.csv",
+    },
     "fig5_pours": {
         "fig5_pours.csv": None,
         "fig5_pours_histograms.csv": None,
@@ -565,6 +571,36 @@ def own_time_step(
     (out / "own_time_step.md").write_text("\n".join(lines) + "\n")
 
 
+# the reproduction's ramp (config/reproduction.yaml): its points' target s.e. per width (issue
+# 19: 0.003, 0.001 at H = 1.28) and its samples per instance (2 branches per cycle)
+REPRODUCTION_CONFIG = REPO / "config" / "reproduction.yaml"
+REPRODUCTION_TARGET_SE = {1.28: 0.001, 1.48: 0.003, 1.78: 0.003, 1.846: 0.003}
+
+
+def reproduction_spreads(runs: pd.DataFrame, record: Mapping[str, Any], out: Path) -> None:
+    """The reproduction's first piece: the spread of phi_rigid over pours per (setting, H, mu,
+    Gamma), and the ramp instances per scene it asks for (analysis.instance_sizing)."""
+    cycles = int(read_yaml(REPRODUCTION_CONFIG)["protocol"]["cycles"])
+    spreads = instance_sizing.pour_spreads(stats.pour_cells(runs))
+    sizes = instance_sizing.scene_instances(spreads, REPRODUCTION_TARGET_SE, 2 * cycles)
+    spreads.to_csv(out / "reproduction_spreads.csv", index=False)
+    cell = _first_cell(record)
+    lines = [
+        "# The reproduction's first piece: spreads over pours",
+        "",
+        f"A fresh pour, {cell['transient']} transient taps, the next kept; phi_rigid's standard "
+        "deviation over pours (sd) and the instances a ramp scene needs for its target s.e. "
+        f"with {2 * cycles} samples per instance ({cycles} cycles x 2 branches, "
+        f"{REPRODUCTION_CONFIG.name}); the largest sd over the Gamma values sets it. Total "
+        f"{runs.wall_seconds.sum():.0f} s of engine runs (wall).",
+        "",
+        _md(spreads).rstrip(),
+        "",
+        _md(sizes).rstrip(),
+    ]
+    (out / "reproduction_spreads.md").write_text("\n".join(lines) + "\n")
+
+
 SUMMARIES = {
     "accuracy_cost": accuracy_cost,
     "paired_pours": paired_pours,
@@ -575,6 +611,7 @@ SUMMARIES = {
     "hard_vs_soft": hard_vs_soft,
     "own_time_step": own_time_step,
     "fig5_pours": fig5_pours,
+    "reproduction_spreads": reproduction_spreads,
 }
 
 
