@@ -10,7 +10,7 @@ STAMP := $(VENV)/.installed
 # rules call `tapcolumn` and `snakemake` from the venv
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: run test test-quick figures lint format bench engine venv clean-results report
+.PHONY: run test test-quick figures paper reproduction-piece lint format bench engine venv clean-results report
 
 $(STAMP): requirements.txt pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV) || { rm -rf $(VENV); \
@@ -43,6 +43,22 @@ report: venv
 figures: venv
 	$(BIN)/snakemake figures --profile workflow/profiles/default --cores $(CORES) \
 	  --configfile $(CONFIG) --config from_tables=true
+
+# every figure of the reproduction from its stored tables (data/reproduction, tapcolumn.stored;
+# docs/reproduction.md): no engine runs; the figures land in results/reproduction/figures/
+PAPER_DATA ?= data/reproduction
+paper: venv
+	$(BIN)/snakemake figures --profile workflow/profiles/default --cores $(CORES) \
+	  --configfile config/reproduction.yaml --config from_tables=$(PAPER_DATA)
+
+# one piece of the reproduction, the scenes of one width (WIDTH=1.28, or a list [1.28,1.48]):
+# its chains, its tables, then its tables merged into data/reproduction (hours at H >= 1.78:
+# docs/reproduction.md). Resumable: a stopped piece re-runs only its unfinished segments
+WIDTH ?= 1.28
+reproduction-piece: venv engine
+	$(BIN)/snakemake tables --profile workflow/profiles/default --cores $(CORES) \
+	  --configfile config/reproduction.yaml --config only_widths=$(WIDTH)
+	$(BIN)/tapcolumn store-tables --results results/reproduction --data $(PAPER_DATA)
 
 # everything: engine, workflow and SLURM tests included (CI runs this via .ci/run)
 test: venv engine slurm-deps

@@ -20,7 +20,7 @@ from typing import Any
 from analysis import bowles_ashwin
 from analysis.figures import draw_figure, figure_reads
 from tapcolumn import config as cfg
-from tapcolumn import engines, layout, progress, render, scene, tables
+from tapcolumn import engines, layout, progress, render, scene, stored, tables
 from tapcolumn.chain import segment
 from tapcolumn.errors import TapcolumnError
 from tapcolumn.segment import MOVIE_FILE, TAPS_FILE, run_segment
@@ -356,6 +356,38 @@ def _compare_tables(args: argparse.Namespace) -> int:
     if tables.data_digest(args.first) != tables.data_digest(args.second):
         raise TapcolumnError(f"{args.first} and {args.second} hold different data")
     print(f"{args.first} and {args.second}: same data")
+    return 0
+
+
+def _restart_key(text: str) -> tuple[str, str, int, int]:
+    parts = text.split("/")
+    if len(parts) != 4 or not (parts[2].isdigit() and parts[3].isdigit()):
+        raise argparse.ArgumentTypeError(f"{text!r} is not SCENE/KIND/INSTANCE/SEGMENT")
+    return parts[0], parts[1], int(parts[2]), int(parts[3])
+
+
+def _setup_store(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--results", type=Path, required=True, help="results/<run> with its tables")
+    p.add_argument("--data", type=Path, required=True, help="stored copy, e.g. data/reproduction")
+    p.add_argument(
+        "--restart",
+        type=_restart_key,
+        action="append",
+        default=[],
+        metavar="SCENE/KIND/INSTANCE/SEGMENT",
+        help="keep this segment's final.restart too (repeatable)",
+    )
+
+
+@command("store-tables", _setup_store)
+def _store_tables(args: argparse.Namespace) -> int:
+    """Merge a run's tables into a compact stored copy: scalar taps, steps, Fig. 1's lists."""
+    done = stored.store_tables(args.results, args.data, args.restart)
+    print(
+        f"{args.data}: {done.taps} taps of {len(done.scenes)} scenes "
+        f"({', '.join(done.scenes)}), lists of {done.listed_taps}, {done.bytes / 1e6:.2f} MB",
+        file=sys.stderr,
+    )
     return 0
 
 

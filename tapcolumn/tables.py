@@ -219,7 +219,7 @@ def read_chain(chain: ChainTables, config: dict[str, Any]) -> pd.DataFrame:
     return _with_phi_source(taps.reset_index(drop=True), config)
 
 
-class _DatasetWriter:
+class DatasetWriter:
     """Streams tables into one file per partition (<protocol>/<scene>/<kind>/part-0.parquet),
     one row group per call; partitions must come in order, each once."""
 
@@ -251,7 +251,7 @@ class _DatasetWriter:
         self.writer, self.key = None, None
 
 
-def _replace(tmp: Path, path: Path) -> None:
+def replace_path(tmp: Path, path: Path) -> None:
     # a directory cannot be os.replace'd over a non-empty one: move the old one aside first
     old = path.with_name(f".{path.name}.old")
     if old.exists():
@@ -295,7 +295,7 @@ def write_run_tables(
     """
     tmp = {name: _fresh(Path(p)) for name, p in (("taps", taps), ("lists", lists))}
     tmp_timings = _fresh(Path(timings))
-    scalars, listed = _DatasetWriter(tmp["taps"], "taps"), _DatasetWriter(tmp["lists"], "taps")
+    scalars, listed = DatasetWriter(tmp["taps"], "taps"), DatasetWriter(tmp["lists"], "taps")
     timing_writer: pq.ParquetWriter | None = None
     per_chain, template, n_taps = [], None, 0
     taps_averaged = config["protocol"]["taps_averaged"]
@@ -337,9 +337,9 @@ def write_run_tables(
     table = pd.concat(per_chain, ignore_index=True) if per_chain else template
     table = table.sort_values(list(step_stats.STEP_KEYS), kind="stable").reset_index(drop=True)
     write_table_atomic(table, steps, "steps")
-    _replace(tmp_timings, Path(timings))
-    _replace(tmp["lists"], Path(lists))
-    _replace(tmp["taps"], Path(taps))  # last: the rule's first output marks the tables done
+    replace_path(tmp_timings, Path(timings))
+    replace_path(tmp["lists"], Path(lists))
+    replace_path(tmp["taps"], Path(taps))  # last: the rule's first output marks the tables done
     return Written(n_taps, len(table), len(chains))
 
 
@@ -418,7 +418,7 @@ def read_taps(
     if reduce is not None and len(frames) > 1:
         taps = reduce(taps).reset_index(drop=True)
     if from_lists:
-        taps = _join_lists(taps, Path(lists), from_lists)
+        taps = join_lists(taps, Path(lists), from_lists)
     return taps[[c for c in want if c in taps.columns] + [c for c in taps.columns if c not in want]]
 
 
@@ -443,7 +443,7 @@ def _row_groups(
         ) from None
 
 
-def _join_lists(taps: pd.DataFrame, lists: Path, names: list[str]) -> pd.DataFrame:
+def join_lists(taps: pd.DataFrame, lists: Path, names: list[str]) -> pd.DataFrame:
     # the list columns of these rows only: each partition's file, filtered to their instances/taps
     found = []
     by_file = (

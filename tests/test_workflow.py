@@ -168,9 +168,9 @@ def test_damaged_segment_table_fails_the_tables_rule_and_loses_no_segment(smoke_
     assert dataset_bytes(work / RESULTS / "taps.parquet") == taps_before
 
 
-def planned_segments(workdir: Path, config: Path) -> list[str]:
+def planned_segments(workdir: Path, config: Path, *args: str) -> list[str]:
     """The (scene, kind, instance, segment) of every simulate job a dry run plans."""
-    proc = snakemake(workdir, "-n", config=config)
+    proc = snakemake(workdir, "-n", *args, config=config)
     jobs, current = [], None
     for line in proc.stdout.splitlines():
         line = line.strip()
@@ -179,6 +179,18 @@ def planned_segments(workdir: Path, config: Path) -> list[str]:
         elif line.startswith("wildcards:") and current == "simulate_segment":
             jobs.append(line.removeprefix("wildcards:").strip())
     return jobs
+
+
+def test_a_piece_of_the_reproduction_plans_only_its_widths_segments(tmp_path):
+    """only_widths=1.28 plans the H = 1.28 chains of config/reproduction.yaml, every segment of
+    them and nothing else: 2 scenes x 2 instances x 16 segments."""
+    reproduction = REPO / "config" / "reproduction.yaml"
+    jobs = planned_segments(tmp_path, reproduction, "tables", "--config", "only_widths=1.28")
+    assert len(jobs) == 2 * 2 * 16, len(jobs)
+    assert all("scene=H1.28_N17_mu" in j for j in jobs), jobs
+    bad = snakemake(tmp_path, "-n", "--config", "only_widths=1.5", config=reproduction, check=False)
+    assert bad.returncode != 0
+    assert "only_widths=1.5: no scene of the config has that H" in bad.stdout + bad.stderr
 
 
 def test_a_configfile_study_is_that_file_plus_the_defaults(tmp_path):
@@ -242,19 +254,35 @@ def test_editing_a_scene_reruns_only_that_scenes_segments(smoke_run, tmp_path):
     assert len(jobs) == 3, jobs
 
 
-@pytest.mark.parametrize("layout_of", ["datasets", "one file"])
+@pytest.mark.parametrize("layout_of", ["datasets", "one file", "compact copy"])
 def test_figures_from_stored_tables_start_no_engine(smoke_run, tmp_path, layout_of):
-    """Stored tables as the tables rule writes them, or as one taps file with its list columns
-    inside (the format before the datasets): every figure again, the same bytes, no engine."""
+    """Stored tables as the tables rule writes them, as one taps file with its list columns
+    inside (the format before the datasets), or as the compact copy `tapcolumn store-tables`
+    keeps in the data folder (Fig. 1's lists only, read through `from_tables=<dir>` as
+    `make paper` does): every figure again, the same bytes, no engine."""
     stored = tmp_path / "stored"
     (stored / RESULTS).mkdir(parents=True)
-    # timings too: the figure cost_per_gamma is drawn from it (without it, it is left out)
-    for name in ("steps.parquet", "timings.parquet"):
-        shutil.copy2(smoke_run / RESULTS / name, stored / RESULTS / name)
+    from_tables = "from_tables=true"
+    if layout_of == "compact copy":
+        copy = tmp_path / "data" / "smoke"
+        subprocess.run(
+            [str(BIN / "tapcolumn"), "store-tables", "--results", str(smoke_run / RESULTS)]
+            + ["--data", str(copy)],
+            check=True,
+            capture_output=True,
+        )
+        every = tables.read_taps(copy / "taps.parquet", columns=["tap"])
+        lists = tables.read_taps(copy / "taps_lists.parquet")
+        assert 0 < len(lists) <= 2 < len(every)  # one width: its lowest and highest phi
+        from_tables = f"from_tables={copy}"
+    else:
+        # timings too: the figure cost_per_gamma is drawn from it (without it, it is left out)
+        for name in ("steps.parquet", "timings.parquet"):
+            shutil.copy2(smoke_run / RESULTS / name, stored / RESULTS / name)
     if layout_of == "datasets":
         for name in ("taps.parquet", "taps_lists.parquet"):
             shutil.copytree(smoke_run / RESULTS / name, stored / RESULTS / name)
-    else:
+    elif layout_of == "one file":
         whole = tables.read_taps(smoke_run / RESULTS / "taps.parquet", lists=smoke_run / LISTS)
         whole.to_parquet(stored / RESULTS / "taps.parquet")
     trap = tmp_path / "trap"
@@ -264,7 +292,7 @@ def test_figures_from_stored_tables_start_no_engine(smoke_run, tmp_path, layout_
         stub = trap / engine
         stub.write_text(f"#!/bin/sh\ntouch {marker}\nexit 1\n")
         stub.chmod(0o755)
-    snakemake(stored, "figures", "--config", "from_tables=true", env=env_with(trap))
+    snakemake(stored, "figures", "--config", from_tables, env=env_with(trap))
     assert not marker.exists()
     for png in (smoke_run / RESULTS / "figures").glob("*.png"):
         rebuilt = stored / RESULTS / "figures" / png.name

@@ -28,8 +28,40 @@ localrules:
     scene_config,
 
 
-# `from_tables: true` (command line only) rebuilds figures from stored tables: no engine rule
-FROM_TABLES = bool(config.pop("from_tables", False))
+# `from_tables` (command line only) rebuilds figures from stored tables: no engine rule. `true`:
+# the run's own tables (results/<run>/); a directory: the tables stored there, e.g.
+# data/reproduction (`make paper`, tapcolumn.stored)
+_FROM_TABLES = config.pop("from_tables", False)
+FROM_TABLES = _FROM_TABLES not in (False, "false", "False", None)
+TABLES_DIR = (
+    Path(_FROM_TABLES) if FROM_TABLES and not isinstance(_FROM_TABLES, bool) else None
+)
+if TABLES_DIR is not None and not (TABLES_DIR / "steps.parquet").is_file():
+    raise WorkflowError(
+        f"from_tables={TABLES_DIR}: no stored tables there (no steps.parquet)"
+    )
+# `only_widths` (command line only: one H or a list) keeps the scenes of those widths: one piece
+# of a study run at a time (docs/reproduction.md). A scene's segments depend on its own share of
+# the config only, so a piece's chains are the whole study's
+ONLY_WIDTHS = config.pop("only_widths", None)
+if ONLY_WIDTHS is not None:
+    _widths = ONLY_WIDTHS if isinstance(ONLY_WIDTHS, list) else [ONLY_WIDTHS]
+    try:
+        _widths = [float(w) for w in _widths]
+    except (TypeError, ValueError):
+        raise WorkflowError(
+            f"only_widths={ONLY_WIDTHS}: not a width or a list of widths"
+        ) from None
+    _kept = [
+        sc
+        for sc in config.get("scenes", [])
+        if any(abs(float(sc.get("H", -1)) - w) < 1e-9 for w in _widths)
+    ]
+    if not _kept:
+        raise WorkflowError(
+            f"only_widths={ONLY_WIDTHS}: no scene of the config has that H"
+        )
+    config["scenes"] = _kept
 # a --configfile's `studies:` section replaces those studies of config/studies.yaml (studies.smk)
 STUDIES_OVERRIDES = config.pop("studies", {})
 try:
@@ -93,7 +125,7 @@ if STUDY["steady"]["widths"]:
 # the traces behind the step means, and the engine's cost per tap (figures.smk, TRACE_FIGURES);
 # stored tables without timings.parquet (from_tables) give no cost figure
 FIGURES += ["phi_trace"]
-if not FROM_TABLES or tc_layout.table(ROOT, "timings").exists():
+if not FROM_TABLES or tc_layout.table(TABLES_DIR or ROOT, "timings").exists():
     FIGURES += ["cost_per_gamma"]
 # tables a figure writes beside its png and pdf (analysis.figures)
 FIGURE_TABLES = {"fig5_histograms": [".csv"], "flat_measure": [".csv"]}
@@ -120,7 +152,9 @@ MOVIE_DIR = f"{RESULTS}/movie"
 MOVIE = [f"{RESULTS}/figures/tap_movie.gif", f"{MOVIE_DIR}/tap_movie_frames.png"]
 # the config and the steps table as report entries
 REPORT_TABLES = [f"{RESULTS}/report/config.yaml", f"{RESULTS}/report/steps.csv"]
-TABLES = {name: str(tc_layout.table(ROOT, name)) for name in tc_layout.TABLES}
+TABLES = {
+    name: str(tc_layout.table(TABLES_DIR or ROOT, name)) for name in tc_layout.TABLES
+}
 
 # the tables each figure reads (its module's READS; tests/test_tables.py keeps them equal): Figs.
 # 3, 4, 6 the steps only; Fig. 1 also the list columns, of its chosen taps only

@@ -1,0 +1,138 @@
+"""Stored tables: a run's tables made compact for the data folder, merged piece by piece.
+
+A long study (the reproduction, config/reproduction.yaml) runs in pieces, one width's scenes at
+a time; each piece's tables are merged into one stored copy (data/reproduction/) that
+`make paper` draws every figure from with no engine. The copy holds, for every scene stored so
+far: the scalar taps (phi, V, gap code, every scalar column of the taps dataset), the steps and
+the timings; and the list columns (settled heights and xs, 2 N floats a tap) only for the taps
+Fig. 1 draws. A piece replaces the stored rows of its own scenes and keeps every other scene's,
+so storing a piece again is idempotent.
+
+Beside the tables the copy may keep restarts (`restarts/<scene>/<kind>/i<k>/seg<s>.restart`, a
+segment's final state): re-running segment s + 1 from one with the study's config must give the
+stored rows (tests/test_stored.py).
+"""
+
+from __future__ import annotations
+
+import shutil
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+import pyarrow as pa
+
+from analysis.figures import fig1_columns
+from analysis.steps import STEP_KEYS
+from tapcolumn import layout, tables
+from tapcolumn.errors import TapcolumnError
+
+LIST_COLUMNS = ["heights", "xs"]
+TIMING_ORDER = ["scene", "kind", "instance", "tap"]
+RESTARTS = "restarts"
+
+
+@dataclass(frozen=True)
+class Stored:
+    scenes: list[str]  # every scene of the stored copy
+    taps: int
+    listed_taps: int
+    bytes: int
+
+
+def _scene_of(dataset: Path, f: Path) -> str:
+    return f.relative_to(dataset).parts[1]  # <protocol>/<scene>/<kind>/part-0.parquet
+
+
+def _partitions(dataset: Path) -> dict[Path, str]:
+    """A dataset's files (relative paths) and their scenes; none when it does not exist."""
+    if not dataset.exists():
+        return {}
+    return {f.relative_to(dataset): _scene_of(dataset, f) for f in tables.table_files(dataset)}
+
+
+def _merged_frame(old: Path, new: Path, scenes: set[str], order: list[str]) -> pd.DataFrame:
+    frames = []
+    if old.exists():
+        kept = tables.read_table(old)
+        frames.append(kept[~kept.scene.isin(scenes)])
+    frames.append(tables.read_table(new))
+    merged = pd.concat(frames, ignore_index=True)
+    return merged.sort_values(order, kind="stable").reset_index(drop=True)
+
+
+def restart_path(dest: Path, scene: str, kind: str, instance: int, segment: int) -> Path:
+    return Path(dest) / RESTARTS / scene / kind / f"i{instance}" / f"seg{segment}.restart"
+
+
+def store_tables(
+    run: Path, dest: Path, restarts: Iterable[tuple[str, str, int, int]] = ()
+) -> Stored:
+    """Merge results/<run>'s tables into the stored copy `dest` (see the module docstring).
+
+    `restarts`: (scene, kind, instance, segment) whose final.restart is kept as well. The new
+    copy is built beside `dest` and swapped in whole: a failure leaves the old copy as it was.
+    """
+    run, dest = Path(run), Path(dest)
+    run_taps = layout.table(run, "taps")
+    if not run_taps.is_dir():
+        raise TapcolumnError(f"{run_taps}: no taps dataset (run the workflow's tables first)")
+    new_parts = _partitions(run_taps)
+    scenes = set(new_parts.values())
+    old_taps = layout.table(dest, "taps")
+    old_parts = {p: s for p, s in _partitions(old_taps).items() if s not in scenes}
+    tmp = dest.with_name(f".{dest.name}.tmp")
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    tmp.mkdir(parents=True)
+    try:
+        taps = layout.table(tmp, "taps")
+        for part, source in [
+            *((p, old_taps) for p in old_parts),
+            *((p, run_taps) for p in new_parts),
+        ]:
+            (taps / part).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(source / part, taps / part)
+        for name, order in (("steps", list(STEP_KEYS)), ("timings", TIMING_ORDER)):
+            merged = _merged_frame(layout.table(dest, name), layout.table(run, name), scenes, order)
+            tables.write_table_atomic(merged, layout.table(tmp, name), name)
+        listed = _store_figure_lists(taps, run, dest, tmp, scenes)
+        if (dest / RESTARTS).is_dir():
+            shutil.copytree(dest / RESTARTS, tmp / RESTARTS)
+        for scene, kind, instance, segment in restarts:
+            final = layout.segment_dir(run, scene, kind, instance, segment) / "final.restart"
+            if not final.is_file():
+                raise TapcolumnError(f"{final}: no such restart to store")
+            target = restart_path(tmp, scene, kind, instance, segment)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(final, target)
+    except BaseException:
+        shutil.rmtree(tmp)
+        raise
+    tables.replace_path(tmp, dest)
+    n_taps = sum(len(f) for f in tables.iter_chains(layout.table(dest, "taps"), ["tap"]))
+    size = sum(f.stat().st_size for f in dest.rglob("*") if f.is_file())
+    return Stored(
+        sorted(set(_partitions(layout.table(dest, "taps")).values())), n_taps, listed, size
+    )
+
+
+def _store_figure_lists(taps: Path, run: Path, dest: Path, tmp: Path, scenes: set[str]) -> int:
+    """The list columns of Fig. 1's taps (chosen over the merged taps, as the figure chooses),
+    from the run for its scenes and from the old copy for the others."""
+    scalar = [c for c in fig1_columns.TAPS_COLUMNS if c not in LIST_COLUMNS]
+    chosen = tables.read_taps(
+        taps, columns=scalar + tables.SORT_KEYS, reduce=fig1_columns.TAPS_REDUCE
+    )
+    frames = []
+    for from_run, rows in chosen.groupby(chosen.scene.isin(scenes)):
+        source = layout.table(run if from_run else dest, "taps_lists")
+        frames.append(tables.join_lists(rows, source, LIST_COLUMNS))
+    lists = pd.concat(frames, ignore_index=True).drop_duplicates(tables.SORT_KEYS)
+    lists = lists.sort_values(tables.SORT_KEYS, kind="stable")[tables.SORT_KEYS + LIST_COLUMNS]
+    writer = tables.DatasetWriter(layout.table(tmp, "taps_lists"), "taps")
+    for key, part in lists.groupby(list(tables.PARTITION_KEYS), sort=True):
+        writer.write(tuple(map(str, key)), pa.Table.from_pandas(part, preserve_index=False))
+    writer.close()
+    return len(lists)

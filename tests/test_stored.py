@@ -1,0 +1,118 @@
+"""The compact stored copy of a run's tables (tapcolumn.stored): pieces merge scene by scene,
+storing a piece again changes nothing, and only Fig. 1's taps keep their list columns."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pytest
+
+from analysis.selection import extreme_columns
+from tapcolumn import layout, stored, tables
+from tapcolumn.errors import TapcolumnError
+
+TAPS_PER_CHAIN = 6
+
+
+def _chain(scene: str, H: float, N: int, instance: int, seed: int) -> pd.DataFrame:
+    rng = np.random.default_rng(seed)
+    n = TAPS_PER_CHAIN
+    return pd.DataFrame(
+        {
+            "protocol": "ramp",
+            "scene": scene,
+            "kind": "ramp",
+            "instance": instance,
+            "tap": np.arange(n),
+            "H": H,
+            "N": N,
+            "mu": 0.5,
+            "gamma": np.linspace(10, 2, n),
+            "phi": rng.uniform(0.6, 0.8, n),
+            "n_stacked": rng.integers(0, 5, n),
+            "gap_code": ["z" * (N - 1)] * n,
+            "steps": rng.integers(5000, 9000, n),
+            "cpu_seconds": rng.uniform(0.1, 0.2, n),
+            "heights": [list(rng.uniform(0, 20, N)) for _ in range(n)],
+            "xs": [list(rng.uniform(0, H, N)) for _ in range(n)],
+        }
+    )
+
+
+def fake_run(root: Path, scenes: dict[str, tuple[float, int]], seed: int) -> Path:
+    """results/<run>'s four tables for 2 chains per scene, as the tables rule lays them out."""
+    frames = [
+        _chain(name, H, N, i, seed + 10 * k + i)
+        for k, (name, (H, N)) in enumerate(sorted(scenes.items()))
+        for i in range(2)
+    ]
+    taps = pd.concat(frames, ignore_index=True)
+    scalars = tables.DatasetWriter(layout.table(root, "taps"), "taps")
+    listed = tables.DatasetWriter(layout.table(root, "taps_lists"), "taps")
+    for chain in frames:
+        arrow = pa.Table.from_pandas(chain, preserve_index=False)
+        key = ("ramp", chain.scene.iloc[0], "ramp")
+        scalars.write(key, arrow.drop_columns(["heights", "xs", "cpu_seconds"]))
+        listed.write(key, arrow.select(tables.SORT_KEYS + ["heights", "xs"]))
+    scalars.close()
+    listed.close()
+    steps = taps.groupby(["scene", "H", "N", "mu", "instance"], as_index=False).phi.mean()
+    steps = steps.rename(columns={"phi": "phi_mean"}).assign(
+        run="r", frictional=True, cycle=0, step=0, direction="down", gamma_nominal=5.0
+    )
+    tables.write_table_atomic(steps, layout.table(root, "steps"), "steps")
+    timings = taps[tables.TIMING_COLUMNS]
+    tables.write_table_atomic(timings, layout.table(root, "timings"), "timings")
+    return root
+
+
+def test_pieces_merge_scene_by_scene_and_restoring_a_piece_changes_nothing(tmp_path):
+    wide = fake_run(tmp_path / "wide", {"H1.846_N24_mu0.5": (1.846, 24)}, seed=1)
+    narrow = fake_run(tmp_path / "narrow", {"H1.28_N17_mu0.5": (1.28, 17)}, seed=2)
+    dest = tmp_path / "data" / "reproduction"
+    stored.store_tables(wide, dest)
+    first = tables.data_digest(layout.table(dest, "taps"))
+    done = stored.store_tables(narrow, dest)
+    assert done.scenes == ["H1.28_N17_mu0.5", "H1.846_N24_mu0.5"]
+    assert done.taps == 2 * 2 * TAPS_PER_CHAIN
+    merged = tables.read_taps(layout.table(dest, "taps"))
+    for run in (wide, narrow):
+        own = tables.read_taps(layout.table(run, "taps"))
+        scene = own.scene.iloc[0]
+        pd.testing.assert_frame_equal(
+            merged[merged.scene == scene].reset_index(drop=True), own, check_exact=True
+        )
+    steps = tables.read_table(layout.table(dest, "steps"))
+    assert sorted(steps.scene.unique()) == done.scenes and len(steps) == 4
+    # Fig. 1's taps only: the lowest and highest phi of each width, their lists as the run's
+    lists = tables.read_taps(layout.table(dest, "taps_lists"))
+    chosen = extreme_columns(merged)
+    assert done.listed_taps == len(lists) == len(chosen) == 4
+    keys = tables.SORT_KEYS
+    assert lists[keys].values.tolist() == chosen.sort_values(keys)[keys].values.tolist()
+    source = tables.read_taps(
+        layout.table(narrow, "taps"), lists=layout.table(narrow, "taps_lists")
+    )
+    row = lists[lists.scene == "H1.28_N17_mu0.5"].iloc[0]
+    match = source[(source.instance == row.instance) & (source.tap == row.tap)].iloc[0]
+    assert list(row.heights) == list(match.heights)
+    # the wide piece again: its rows replaced by the same rows, the narrow piece kept
+    again = stored.store_tables(wide, dest)
+    assert again == done
+    assert tables.data_digest(layout.table(dest, "taps")) != first  # both widths now
+    assert tables.read_taps(layout.table(dest, "taps")).equals(merged)
+
+
+def test_a_run_without_tables_is_an_error_naming_it_and_leaves_the_copy(tmp_path):
+    dest = tmp_path / "data"
+    stored.store_tables(fake_run(tmp_path / "a", {"H1.846_N24_mu0.5": (1.846, 24)}, 1), dest)
+    before = tables.data_digest(layout.table(dest, "taps"))
+    with pytest.raises(TapcolumnError, match="empty/taps.parquet"):
+        stored.store_tables(tmp_path / "empty", dest)
+    with pytest.raises(TapcolumnError, match="final.restart: no such restart"):
+        stored.store_tables(tmp_path / "a", dest, restarts=[("H1.846_N24_mu0.5", "ramp", 0, 3)])
+    assert tables.data_digest(layout.table(dest, "taps")) == before
+    assert not dest.with_name(f".{dest.name}.tmp").exists()
