@@ -3,6 +3,8 @@ storing a piece again changes nothing, and only Fig. 1's taps keep their list co
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -116,3 +118,40 @@ def test_a_run_without_tables_is_an_error_naming_it_and_leaves_the_copy(tmp_path
         stored.store_tables(tmp_path / "a", dest, restarts=[("H1.846_N24_mu0.5", "ramp", 0, 3)])
     assert tables.data_digest(layout.table(dest, "taps")) == before
     assert not dest.with_name(f".{dest.name}.tmp").exists()
+
+
+REPO = Path(__file__).resolve().parent.parent
+REPRODUCTION_DATA = REPO / "data" / "reproduction"
+REPRODUCTION_CONFIG = REPO / "config" / "reproduction.yaml"
+STORED_RESTARTS = sorted((REPRODUCTION_DATA / stored.RESTARTS).rglob("seg*.restart"))
+MACHINE_COLUMNS = ["cpu_seconds"]  # the engine's CPU time: the one column a re-run may change
+
+
+def test_the_stored_reproduction_keeps_restarts_to_re_run():
+    assert STORED_RESTARTS, f"{REPRODUCTION_DATA / stored.RESTARTS}: no stored restart"
+
+
+@pytest.mark.engine
+@pytest.mark.parametrize(
+    "restart", STORED_RESTARTS, ids=[str(r.relative_to(REPRODUCTION_DATA)) for r in STORED_RESTARTS]
+)
+def test_a_stored_segment_re_run_from_its_stored_restart_gives_the_stored_rows(restart, tmp_path):
+    """The segment after a stored restart, run again with config/reproduction.yaml (its seed,
+    Gammas and preset), gives the stored taps' rows bit for bit: the data folder holds what
+    this code produces."""
+    scene, kind, instance = restart.parts[-4], restart.parts[-3], int(restart.parts[-2][1:])
+    segment = int(restart.stem.removeprefix("seg")) + 1
+    subprocess.run(
+        [sys.executable, "-m", "tapcolumn", "segment", "--config", str(REPRODUCTION_CONFIG)]
+        + ["--scene", scene, "--kind", kind, "--instance", str(instance)]
+        + ["--segment", str(segment), "--out", str(tmp_path), "--restart", str(restart)],
+        check=True,
+        capture_output=True,
+    )
+    rows = pd.read_parquet(tmp_path / layout.SEGMENT_TAPS)
+    taps = tables.read_taps(REPRODUCTION_DATA / "taps.parquet", rows={"scene": scene, "kind": kind})
+    kept = taps[(taps.instance == instance) & taps.tap.isin(rows.tap)].reset_index(drop=True)
+    assert len(kept) == len(rows) > 0
+    common = [c for c in kept.columns if c in rows.columns and c not in MACHINE_COLUMNS]
+    assert {"phi", "V", "V_rigid", "gap_code", "steps", "settle_time"} <= set(common), common
+    pd.testing.assert_frame_equal(rows[common], kept[common], check_exact=True)

@@ -523,6 +523,16 @@ def test_speed_ratio_is_each_presets_cpu_over_box2ds_at_the_same_mu_and_gamma(
     assert stored.ratio_to_box2d.notna().sum() == len(expected)
 
 
+def test_stored_engine_speed_table_is_its_stored_runs_summary():
+    """data/studies/engine_speed.csv (the issue 17 bench) is speed_table of the stored runs,
+    every preset with a ratio to the Box2D row measured in the same run."""
+    table = summaries.speed_table(cache.read_runs(DATA / "engine_speed_runs.csv"))
+    stored = pd.read_csv(DATA / "engine_speed.csv")
+    pd.testing.assert_frame_equal(table, stored, rtol=1e-12)
+    assert table.ratio_to_box2d.notna().all()
+    assert (table[table.preset == "box2d"].ratio_to_box2d == 1).all()
+
+
 # --- hard disks against soft contacts (hard_vs_soft), on synthetic pours ---------------------
 
 SOFT_SWEEP = {

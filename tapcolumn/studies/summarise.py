@@ -88,6 +88,11 @@ STORED = {
         "runs.csv": "hard_vs_soft_runs.csv",
     },
     "own_time_step": {"own_time_step.csv": None, "runs.csv": "own_time_step_runs.csv"},
+    "engine_speed": {
+        "engine_speed.csv": None,
+        "engine_speed.md": None,
+        "runs.csv": "engine_speed_runs.csv",
+    },
     "reproduction_spreads": {
         "reproduction_spreads.csv": None,
         "runs.csv": "reproduction_spreads_runs.csv",
