@@ -45,10 +45,11 @@ figures: venv
 	  --configfile $(CONFIG) --config from_tables=true
 
 # every figure of the reproduction from its stored tables (data/reproduction, tapcolumn.stored;
-# docs/reproduction.md): no engine runs; the figures land in results/reproduction/figures/
+# docs/reproduction.md): no engine runs; the figures land in results/reproduction/figures/ and
+# the claims table in results/reproduction/claims.md
 PAPER_DATA ?= data/reproduction
 paper: venv
-	$(BIN)/snakemake figures --profile workflow/profiles/default --cores $(CORES) \
+	$(BIN)/snakemake figures paper_claims --profile workflow/profiles/default --cores $(CORES) \
 	  --configfile config/reproduction.yaml --config from_tables=$(PAPER_DATA)
 
 # one piece of the reproduction, the scenes of one width (WIDTH=1.28, or a list [1.28,1.48]):

@@ -102,6 +102,16 @@ def phi_of_theta(theta: ArrayLike, H: float) -> FloatOrArray:
     return _scalar_or_array((math.pi / 4.0) / np.asarray(volume_per_disk(theta, H)))
 
 
+def theta_of_phi(phi: ArrayLike, H: float) -> FloatOrArray:
+    """Large-N stacked fraction at packing fraction phi, the inverse of ``phi_of_theta``.
+
+    Outside [0, 1/2] (phi beyond the large-N limits) it is returned as computed, not clipped.
+    """
+    z = zigzag_gap(H)
+    volume = (math.pi / 4.0) / np.asarray(phi, dtype=float)
+    return _scalar_or_array((volume / H - z) / (1.0 - z))
+
+
 def entropy_per_disk(theta: ArrayLike) -> FloatOrArray:
     """S/(lambda N) (dimensionless), paper eq. 1; 0 at theta = 0 and 1/2, NaN outside [0, 1/2]."""
     t = np.asarray(theta, dtype=float)

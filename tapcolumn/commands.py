@@ -17,7 +17,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from analysis import bowles_ashwin
+from analysis import bowles_ashwin, paper_claims
 from analysis.figures import draw_figure, figure_reads
 from tapcolumn import config as cfg
 from tapcolumn import engines, layout, progress, render, scene, stored, tables
@@ -388,6 +388,25 @@ def _store_tables(args: argparse.Namespace) -> int:
         f"({', '.join(done.scenes)}), lists of {done.listed_taps}, {done.bytes / 1e6:.2f} MB",
         file=sys.stderr,
     )
+    return 0
+
+
+def _setup_claims(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--steps", type=Path, required=True, help="steps.parquet")
+    p.add_argument("--taps", type=Path, required=True, help="taps.parquet (dataset or one file)")
+    p.add_argument("--out", type=Path, required=True, help="output stem (writes .csv and .md)")
+
+
+@command("claims", _setup_claims)
+def _claims(args: argparse.Namespace) -> int:
+    """The paper's claims measured on a ramp run's tables (analysis.paper_claims)."""
+    columns = ["scene", "H", "N", "mu", "frictional", "protocol", "V_rigid", "on_model"]
+    taps = tables.read_taps(args.taps, columns, rows={"protocol": "ramp"})
+    table = paper_claims.claims_table(tables.read_table(args.steps), taps)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    table.to_csv(args.out.with_suffix(".csv"), index=False, float_format="%.10g")
+    args.out.with_suffix(".md").write_text(paper_claims.claims_markdown(table))
+    print(args.out.with_suffix(".md"))
     return 0
 
 

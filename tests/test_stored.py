@@ -137,8 +137,8 @@ def test_the_stored_reproduction_keeps_restarts_to_re_run():
 )
 def test_a_stored_segment_re_run_from_its_stored_restart_gives_the_stored_rows(restart, tmp_path):
     """The segment after a stored restart, run again with config/reproduction.yaml (its seed,
-    Gammas and preset), gives the stored taps' rows bit for bit: the data folder holds what
-    this code produces."""
+    Gammas and preset), gives the stored taps' rows: the data folder holds what this code
+    produces."""
     scene, kind, instance = restart.parts[-4], restart.parts[-3], int(restart.parts[-2][1:])
     segment = int(restart.stem.removeprefix("seg")) + 1
     subprocess.run(
@@ -154,4 +154,10 @@ def test_a_stored_segment_re_run_from_its_stored_restart_gives_the_stored_rows(r
     assert len(kept) == len(rows) > 0
     common = [c for c in kept.columns if c in rows.columns and c not in MACHINE_COLUMNS]
     assert {"phi", "V", "V_rigid", "gap_code", "steps", "settle_time"} <= set(common), common
-    pd.testing.assert_frame_equal(rows[common], kept[common], check_exact=True)
+    # the engine's counts and codes bit for bit; floats to 1e-12, the room numpy's reductions
+    # take on another CPU's SIMD width (a changed engine trajectory changes the packing, and
+    # with it steps and gap_code, long before it moves a float in its 12th digit)
+    exact = [c for c in common if not pd.api.types.is_float_dtype(kept[c])]
+    assert {"gap_code", "steps"} <= set(exact)
+    pd.testing.assert_frame_equal(rows[exact], kept[exact], check_exact=True)
+    pd.testing.assert_frame_equal(rows[common], kept[common], rtol=1e-12)

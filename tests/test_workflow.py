@@ -292,11 +292,32 @@ def test_figures_from_stored_tables_start_no_engine(smoke_run, tmp_path, layout_
         stub = trap / engine
         stub.write_text(f"#!/bin/sh\ntouch {marker}\nexit 1\n")
         stub.chmod(0o755)
-    snakemake(stored, "figures", "--config", from_tables, env=env_with(trap))
+    targets = ["figures"] + (["paper_claims"] if layout_of == "compact copy" else [])
+    snakemake(stored, *targets, "--config", from_tables, env=env_with(trap))
     assert not marker.exists()
     for png in (smoke_run / RESULTS / "figures").glob("*.png"):
         rebuilt = stored / RESULTS / "figures" / png.name
         assert rebuilt.read_bytes() == png.read_bytes(), png.name
+    if layout_of == "compact copy":
+        # the compact copy answers the paper's claims exactly as the run's own tables do
+        own = tmp_path / "own" / "claims"
+        subprocess.run(
+            [
+                str(BIN / "tapcolumn"),
+                "claims",
+                "--steps",
+                str(smoke_run / RESULTS / "steps.parquet"),
+            ]
+            + ["--taps", str(smoke_run / RESULTS / "taps.parquet"), "--out", str(own)],
+            check=True,
+            capture_output=True,
+        )
+        claims = pd.read_csv(stored / RESULTS / "claims.csv")
+        pd.testing.assert_frame_equal(claims, pd.read_csv(own.with_suffix(".csv")))
+        assert set(claims[claims.claim == "phi_minimum"].scene) == {
+            "H1.846_N24_mu0.5",
+            "H1.846_N24_mu1e-05",
+        }
 
 
 def test_tables_carry_the_data_dictionary(smoke_run):

@@ -34,7 +34,9 @@ localrules:
 _FROM_TABLES = config.pop("from_tables", False)
 FROM_TABLES = _FROM_TABLES not in (False, "false", "False", None)
 TABLES_DIR = (
-    Path(_FROM_TABLES) if FROM_TABLES and not isinstance(_FROM_TABLES, bool) else None
+    Path(_FROM_TABLES)
+    if FROM_TABLES and _FROM_TABLES not in (True, "true", "True")
+    else None
 )
 if TABLES_DIR is not None and not (TABLES_DIR / "steps.parquet").is_file():
     raise WorkflowError(

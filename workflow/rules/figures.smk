@@ -68,6 +68,28 @@ rule figures:
         [f"{RESULTS}/figures/{name}.png" for name in FIGURES],
 
 
+# The paper's claims measured on the ramp (docs/reproduction.md): tables only, so `make paper`
+# rebuilds it from the stored copy too.
+rule paper_claims:
+    input:
+        steps=TABLES["steps"],
+        taps=TABLES["taps"],
+    output:
+        md=f"{RESULTS}/claims.md",
+        csv=f"{RESULTS}/claims.csv",
+    log:
+        f"{RESULTS}/logs/claims.log",
+    resources:
+        mem_mb=TABLE_MEM_MB,
+        runtime=30,
+    params:
+        tapcolumn=TAPCOLUMN,
+        stem=lambda wc, output: output.md.removesuffix(".md"),
+    shell:
+        "{params.tapcolumn} claims --steps {input.steps} --taps {input.taps}"
+        " --out {params.stem} 2> {log}"
+
+
 # The config and the per-step table, for the report (tables only: runs from stored tables too).
 rule report_tables:
     input:

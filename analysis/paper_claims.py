@@ -1,0 +1,422 @@
+"""The paper's claims measured on a ramp run's tables: value +- error and a verdict per scene.
+
+One row per (claim, scene), or per width or friction class for the claims that compare scenes
+(``CLAIM_COLUMNS``). The samples are the ramp's step rows: every (instance, cycle, direction) of
+a Gamma step is one sample of the steady state at that Gamma, both branches pooled (the design
+of docs/reproduction.md: the chains lock between taps, the information is in instances).
+Errors are standard errors; where a claim is a function of the whole curve (the Gamma of the
+minimum, the phi of the largest sigma_V^2) they come from a bootstrap of the samples within
+each Gamma, with a fixed seed so that the table is the same on every rebuild.
+
+Verdicts: ``holds``, ``differs`` (the measured value is on the other side of the claim by more
+than two standard errors, or, for claims without an error, plainly), ``undecided`` (within two
+standard errors), ``not measured`` (the tables lack what the claim needs, e.g. one width for a
+collapse).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterator
+
+import numpy as np
+import pandas as pd
+from numpy.typing import NDArray
+
+from analysis import bowles_ashwin as ba
+from analysis.scaling import locate_minimum
+
+CLAIM_COLUMNS = (
+    "claim",
+    "scene",
+    "H",
+    "mu",
+    "value",
+    "error",
+    "reference",
+    "verdict",
+    "detail",
+)
+BOOTSTRAP = 400
+"""Bootstrap replicates of the curve-wide claims."""
+COLLAPSE_DRAWS = 100
+"""Bootstrap draws per curve behind the collapse claim's noise level."""
+SEED = 20260101
+NARROW = 0.5
+"""A tapped phi range is "much narrower" than the model's when it spans at most this share."""
+PAPER_PEAK_PHI = 0.633
+"""The paper's phi of the largest frictionless sigma_V^2 at H = 1.28 (its section 4)."""
+
+_SCENE_KEYS = ["scene", "H", "N", "mu", "frictional"]
+_SAMPLE_COLUMNS = [*_SCENE_KEYS, "gamma_nominal", "n", "phi_mean", "V_mean", "V_var"]
+
+
+def ramp_samples(steps: pd.DataFrame) -> pd.DataFrame:
+    """The ramp's step rows (direction down or up), the columns the claims read, sorted."""
+    ramp = steps[steps["direction"].isin(["down", "up"])]
+    # a fixed row order: the bootstrap draws by position
+    order = ["scene", "gamma_nominal", "instance", "cycle", "direction"]
+    return ramp.sort_values(order, kind="stable")[_SAMPLE_COLUMNS].reset_index(drop=True)
+
+
+def _pooled(
+    n: NDArray[np.float64],
+    phi: NDArray[np.float64],
+    v: NDArray[np.float64],
+    var: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Tap-weighted phi and the pooled ddof=1 variance of V over the last axis's step rows."""
+    total = n.sum(axis=-1)
+    mean_v = (n * v).sum(axis=-1) / total
+    ss = ((n - 1) * np.nan_to_num(var)).sum(axis=-1) + (n * (v - mean_v[..., None]) ** 2).sum(
+        axis=-1
+    )
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return (n * phi).sum(axis=-1) / total, np.where(total > 1, ss / (total - 1), np.nan)
+
+
+def _curve_draws(scene: pd.DataFrame, rng: np.random.Generator) -> Iterator[tuple[float, ...]]:
+    """Per Gamma of one scene: (gamma, phi, phi_sem, V_var, phi draws, V_var draws)."""
+    for gamma, rows in scene.groupby("gamma_nominal", sort=True):
+        arrays = [rows[c].to_numpy(float) for c in ("n", "phi_mean", "V_mean", "V_var")]
+        phi, var = _pooled(*arrays)
+        sem = float(np.std(arrays[1], ddof=1) / math.sqrt(len(rows))) if len(rows) > 1 else math.nan
+        pick = rng.integers(0, len(rows), size=(BOOTSTRAP, len(rows)))
+        phi_draws, var_draws = _pooled(*(a[pick] for a in arrays))
+        yield float(gamma), float(phi), sem, float(var), phi_draws, var_draws
+
+
+def scene_curves(samples: pd.DataFrame) -> dict[str, pd.DataFrame]:
+    """Per scene: its curve (gamma, phi, phi_sem, V_var, count) with bootstrap draws as arrays
+    in ``.attrs['phi_draws']`` and ``.attrs['var_draws']`` (BOOTSTRAP x Gamma)."""
+    rng = np.random.default_rng(SEED)
+    curves = {}
+    for name, scene in samples.groupby("scene", sort=True):
+        rows = list(_curve_draws(scene, rng))
+        curve = pd.DataFrame([r[:4] for r in rows], columns=["gamma", "phi", "phi_sem", "V_var"])
+        curve["count"] = scene.groupby("gamma_nominal", sort=True).size().to_numpy()
+        curve.attrs["phi_draws"] = np.stack([r[4] for r in rows], axis=1)
+        curve.attrs["var_draws"] = np.stack([r[5] for r in rows], axis=1)
+        first = scene.iloc[0]
+        curve.attrs.update({k: first[k] for k in _SCENE_KEYS})
+        curves[str(name)] = curve
+    return curves
+
+
+def _verdict(value: float, error: float, expect_positive: bool) -> str:
+    sign = value if expect_positive else -value
+    if math.isnan(error) or error == 0.0:
+        return "holds" if sign > 0 else "differs"
+    if sign > 2.0 * error:
+        return "holds"
+    return "differs" if sign < -2.0 * error else "undecided"
+
+
+def _agrees(value: float, reference: float, error: float) -> str:
+    """``holds`` when value is within two standard errors of the reference."""
+    if not error > 0:
+        return "undecided"
+    return "holds" if abs(value - reference) <= 2.0 * error else "differs"
+
+
+def _row(curve: pd.DataFrame | dict, claim: str, **fields: object) -> dict[str, object]:
+    attrs = curve.attrs if isinstance(curve, pd.DataFrame) else curve
+    row: dict[str, object] = {
+        "claim": claim,
+        "scene": attrs.get("scene", ""),
+        "H": attrs.get("H", math.nan),
+        "mu": attrs.get("mu", math.nan),
+        "value": math.nan,
+        "error": math.nan,
+        "reference": math.nan,
+        "verdict": "not measured",
+        "detail": "",
+    }
+    row.update(fields)
+    return row
+
+
+def _narrow_range(curve: pd.DataFrame) -> dict[str, object]:
+    lo, hi = int(curve.phi.idxmin()), int(curve.phi.idxmax())
+    span = float(curve.phi[hi] - curve.phi[lo])
+    error = float(math.hypot(curve.phi_sem[hi], curve.phi_sem[lo]))
+    states = ba.allowed_states(int(curve.attrs["N"]), float(curve.attrs["H"]))
+    model = float(states.phi.max() - states.phi.min())
+    return _row(
+        curve,
+        "narrow_range",
+        value=span,
+        error=error,
+        reference=model,
+        verdict=_verdict(NARROW * model - span, error, True),
+        detail=f"tapped phi {curve.phi[lo]:.4f}-{curve.phi[hi]:.4f}: "
+        f"{span / model:.0%} of the model's {states.phi.min():.4f}-{states.phi.max():.4f}",
+    )
+
+
+def _minimum(curve: pd.DataFrame) -> dict[str, object]:
+    gamma = curve.gamma.to_numpy()
+    draws = curve.attrs["phi_draws"]
+    located = np.array([locate_minimum(gamma, d) for d in draws])
+    g_min = locate_minimum(gamma, curve.phi.to_numpy())
+    # depth: how far the lowest phi lies below both ends of the curve, per draw
+    ends = np.minimum(draws[:, 0], draws[:, -1])
+    depth_draws = ends - draws.min(axis=1)
+    depth = float(min(curve.phi.iloc[0], curve.phi.iloc[-1]) - curve.phi.min())
+    error = float(np.std(depth_draws, ddof=1))
+    return _row(
+        curve,
+        "phi_minimum",
+        value=g_min,
+        error=float(np.std(located, ddof=1)),
+        verdict=_verdict(depth, error, True),
+        detail=f"lowest phi {curve.phi.min():.4f} lies {depth:.4f} +- {error:.4f} below the "
+        f"curve's ends (Gamma {gamma[0]:g} and {gamma[-1]:g})",
+    )
+
+
+def _below_smax(curve: pd.DataFrame) -> dict[str, object]:
+    smax = ba.phi_limits(float(curve.attrs["H"]))["phi_smax"]
+    lo = int(curve.phi.idxmin())
+    gap = float(curve.phi[lo] - smax)
+    error = float(curve.phi_sem[lo])
+    below_expected = float(curve.attrs["H"]) < 1.3 and bool(curve.attrs["frictional"])
+    return _row(
+        curve,
+        "below_phi_smax" if below_expected else "above_phi_smax",
+        value=gap,
+        error=error,
+        reference=smax,
+        verdict=_verdict(gap, error, not below_expected),
+        detail=f"lowest mean phi {curve.phi[lo]:.4f} at Gamma {curve.gamma[lo]:g} "
+        f"against phi_Smax {smax:.4f}",
+    )
+
+
+def _discrete_volumes(taps: pd.DataFrame) -> Iterator[dict[str, object]]:
+    for name, scene in taps[~taps["frictional"]].groupby("scene", sort=True):
+        N, H = int(scene.N.iloc[0]), float(scene.H.iloc[0])
+        lattice = ba.exact_volume(N, np.arange(N), H)
+        off = np.min(np.abs(scene.V_rigid.to_numpy()[:, None] - lattice[None, :]), axis=1)
+        on = float(np.mean(scene.on_model.to_numpy(bool) & (off < 1e-9 * H * N)))
+        attrs = {"scene": name, "H": H, "mu": float(scene.mu.iloc[0])}
+        yield _row(
+            attrs,
+            "discrete_volumes",
+            value=on,
+            reference=1.0,
+            verdict="holds" if on == 1.0 else "differs",
+            detail=f"{len(scene)} taps; largest distance to the lattice {off.max():.1e} sigma^2",
+        )
+
+
+def _sigma_peak(curve: pd.DataFrame) -> dict[str, object]:
+    phi, var = curve.phi.to_numpy(), curve.V_var.to_numpy()
+    peaks = np.array(
+        [
+            p[np.nanargmax(v)]
+            for p, v in zip(curve.attrs["phi_draws"], curve.attrs["var_draws"], strict=True)
+        ]
+    )
+    value = float(phi[np.nanargmax(var)])
+    error = float(np.std(peaks, ddof=1))
+    return _row(
+        curve,
+        "sigma_peak_phi",
+        value=value,
+        error=error,
+        reference=PAPER_PEAK_PHI,
+        verdict=_agrees(value, PAPER_PEAK_PHI, error),
+        detail=f"largest sigma_V^2 {np.nanmax(var):.4g} sigma^4 over {len(phi)} Gamma values, "
+        f"phi sampled {phi.min():.4f}-{phi.max():.4f}",
+    )
+
+
+def _sigma_maximum(curve: pd.DataFrame) -> dict[str, object]:
+    """A maximum of sigma_V^2 against phi: the peak above the two loosest and the two densest."""
+    order = np.argsort(curve.phi.to_numpy())
+    var = curve.V_var.to_numpy()[order]
+    draws = curve.attrs["var_draws"][:, order]
+
+    def excess(v: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.nanmax(v, axis=-1) - np.maximum(
+            np.nanmean(v[..., :2], axis=-1), np.nanmean(v[..., -2:], axis=-1)
+        )
+
+    value = float(excess(var))
+    error = float(np.nanstd(excess(draws), ddof=1))
+    return _row(
+        curve,
+        "sigma_maximum",
+        value=value,
+        error=error,
+        verdict=_verdict(value, error, True),
+        detail="largest sigma_V^2 minus the larger of the means at the two loosest and the two "
+        "densest Gamma values (sigma^4)",
+    )
+
+
+def _sigma_vs_model(curve: pd.DataFrame) -> dict[str, object]:
+    H, N = float(curve.attrs["H"]), int(curve.attrs["N"])
+
+    def model(phi: NDArray[np.float64]) -> NDArray[np.float64]:
+        theta = np.asarray(ba.theta_of_phi(phi, H))
+        inside = (theta > 0) & (theta < 0.5)
+        return np.where(
+            inside,
+            N * np.asarray(ba.volume_variance_per_disk(np.clip(theta, 1e-12, 0.5 - 1e-12), H)),
+            np.nan,
+        )
+
+    def log_ratio(phi: NDArray[np.float64], var: NDArray[np.float64]) -> NDArray[np.float64]:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r = np.log(var / model(phi))
+        r = np.where(np.isfinite(r), r, np.nan)
+        return np.nanmean(r, axis=-1)
+
+    value = float(np.exp(log_ratio(curve.phi.to_numpy(), curve.V_var.to_numpy())))
+    draws = np.exp(log_ratio(curve.attrs["phi_draws"], curve.attrs["var_draws"]))
+    error = float(np.nanstd(draws, ddof=1))
+    return _row(
+        curve,
+        "sigma_vs_model",
+        value=value,
+        error=error,
+        reference=1.0,
+        verdict=_agrees(value, 1.0, error),
+        detail="geometric mean over Gamma of measured sigma_V^2 over the large-N model's at the "
+        "measured phi",
+    )
+
+
+def _friction_extremes(curves: dict[str, pd.DataFrame]) -> Iterator[dict[str, object]]:
+    by_width: dict[float, dict[bool, pd.DataFrame]] = {}
+    for curve in curves.values():
+        by_width.setdefault(float(curve.attrs["H"]), {})[bool(curve.attrs["frictional"])] = curve
+    for H, pair in sorted(by_width.items()):
+        attrs = {"scene": f"H{H:g}", "H": H}
+        if len(pair) < 2:
+            yield _row(attrs, "friction_lowest", detail="needs both mu at this H")
+            continue
+        rough, smooth = pair[True], pair[False]
+        for claim, pick, sign in (
+            ("friction_lowest", "idxmin", -1.0),
+            ("friction_highest", "idxmax", 1.0),
+        ):
+            i, j = getattr(rough.phi, pick)(), getattr(smooth.phi, pick)()
+            diff = float(rough.phi[i] - smooth.phi[j])
+            error = float(math.hypot(rough.phi_sem[i], smooth.phi_sem[j]))
+            yield _row(
+                attrs,
+                claim,
+                value=diff,
+                error=error,
+                verdict=_verdict(sign * diff, error, True),
+                detail=f"frictional {rough.phi[i]:.4f} against frictionless {smooth.phi[j]:.4f}",
+            )
+
+
+def _scaled(gamma: NDArray[np.float64], phi: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
+    """ln Gamma' and phi' of one curve (analysis.scaling's scaling, in ln Gamma')."""
+    span = float(phi.max() - phi.min())
+    return np.log(gamma / locate_minimum(gamma, phi)), (phi - phi.min()) / span
+
+
+def _collapse(curves: dict[str, pd.DataFrame]) -> Iterator[dict[str, object]]:
+    """Spread of phi' between widths on a common Gamma' grid, against the spread that the
+    curves' own noise gives (each curve's bootstrap draws scaled the same way: the location of
+    its minimum moves with them)."""
+    for frictional in (True, False):
+        group = [c for c in curves.values() if bool(c.attrs["frictional"]) == frictional]
+        attrs = {"scene": "frictional" if frictional else "frictionless"}
+        if len({float(c.attrs["H"]) for c in group}) < 2:
+            yield _row(attrs, "collapse", detail="needs two widths or more")
+            continue
+        scaled = [_scaled(c.gamma.to_numpy(), c.phi.to_numpy()) for c in group]
+        grid = np.linspace(max(x.min() for x, _ in scaled), min(x.max() for x, _ in scaled), 25)
+        on_grid = np.array([np.interp(grid, x, y) for x, y in scaled])
+        spread = float(np.mean(np.std(on_grid, axis=0, ddof=1)))
+        noise_var = []
+        for c in group:
+            draws = [
+                np.interp(grid, *_scaled(c.gamma.to_numpy(), d))
+                for d in c.attrs["phi_draws"][:COLLAPSE_DRAWS]
+            ]
+            noise_var.append(np.var(draws, axis=0, ddof=1))
+        level = float(np.mean(np.sqrt(np.mean(noise_var, axis=0))))
+        yield _row(
+            attrs,
+            "collapse",
+            value=spread,
+            reference=level,
+            verdict="holds" if spread <= 2.0 * level else "differs",
+            detail=f"mean std of phi' between {len(group)} widths over Gamma' "
+            f"{math.exp(grid[0]):.2f}-{math.exp(grid[-1]):.2f}, against {level:.3f} from the "
+            "curves' own noise",
+        )
+
+
+SCENE_CLAIMS: tuple[
+    tuple[Callable[[pd.DataFrame], dict[str, object]], Callable[[dict], bool]], ...
+] = (
+    (_narrow_range, lambda a: True),
+    (_minimum, lambda a: True),
+    (_below_smax, lambda a: True),
+    (_sigma_maximum, lambda a: bool(a["frictional"])),
+    (_sigma_vs_model, lambda a: not a["frictional"]),
+    (_sigma_peak, lambda a: not a["frictional"] and float(a["H"]) < 1.3),
+)
+
+
+def claims_table(steps: pd.DataFrame, taps: pd.DataFrame) -> pd.DataFrame:
+    """Every claim of ``CLAIM_COLUMNS`` the tables can answer, in a fixed order.
+
+    ``steps``: the steps table (ramp rows are used); ``taps``: ramp taps with scene, H, N, mu,
+    frictional, V_rigid and on_model.
+    """
+    curves = scene_curves(ramp_samples(steps))
+    if "protocol" in taps.columns:
+        taps = taps[taps["protocol"] == "ramp"]
+    rows = list(_discrete_volumes(taps))
+    for claim, applies in SCENE_CLAIMS:
+        rows += [claim(c) for c in curves.values() if applies(c.attrs)]
+    rows += list(_friction_extremes(curves))
+    rows += list(_collapse(curves))
+    return pd.DataFrame(rows, columns=list(CLAIM_COLUMNS))
+
+
+CLAIM_TEXT = {
+    "discrete_volumes": "frictionless V takes only the model's discrete values (share of taps)",
+    "narrow_range": "tapping's phi range is much narrower than the model's (range, model's)",
+    "phi_minimum": "phi(Gamma) has a minimum (its Gamma)",
+    "below_phi_smax": "H = 1.28 frictional phi dips below phi_Smax (lowest phi - phi_Smax)",
+    "above_phi_smax": "phi stays above phi_Smax (lowest phi - phi_Smax)",
+    "sigma_maximum": "frictional sigma_V^2 has a maximum against phi (peak excess, sigma^4)",
+    "sigma_vs_model": "frictionless sigma_V^2 is near the model's curve (ratio)",
+    "sigma_peak_phi": "H = 1.28 frictionless sigma_V^2 peaks near phi = 0.633 (phi of the peak)",
+    "friction_lowest": "friction gives the lowest phi (frictional - frictionless lowest)",
+    "friction_highest": "friction gives the highest phi (frictional - frictionless highest)",
+    "collapse": "the phi'-Gamma' curves collapse (spread of phi', noise level)",
+}
+
+
+def _number(x: object, digits: int = 4) -> str:
+    return "-" if not isinstance(x, float) or math.isnan(x) else f"{x:.{digits}g}"
+
+
+def claims_markdown(table: pd.DataFrame) -> str:
+    """The claims table as markdown: claim, scene, value +- error, reference, verdict, detail."""
+    lines = [
+        "| claim | scene | value ± error | reference | verdict | detail |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for row in table.itertuples(index=False):
+        value = _number(row.value)
+        if isinstance(row.error, float) and not math.isnan(row.error):
+            value += f" ± {_number(row.error, 2)}"
+        text = CLAIM_TEXT.get(str(row.claim), str(row.claim))
+        lines.append(
+            f"| {text} | {row.scene} | {value} | {_number(row.reference)} | {row.verdict} "
+            f"| {row.detail} |"
+        )
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,150 @@
+"""analysis.paper_claims on synthetic ramps whose answers are known by construction."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from analysis import bowles_ashwin as ba
+from analysis.paper_claims import CLAIM_COLUMNS, claims_table
+
+GAMMAS = np.arange(1.25, 20.01, 1.25)
+
+
+def ramp_steps(
+    H: float,
+    N: int,
+    mu: float,
+    phi_of_gamma,
+    noise: float,
+    samples: int = 8,
+    seed: int = 0,
+) -> pd.DataFrame:
+    """Step rows of one scene: `samples` one-tap samples per Gamma, half per direction."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for gamma in GAMMAS:
+        for k in range(samples):
+            phi = phi_of_gamma(gamma) + noise * rng.standard_normal()
+            rows.append(
+                {
+                    "scene": f"H{H}_N{N}_mu{mu}",
+                    "H": H,
+                    "N": N,
+                    "mu": mu,
+                    "frictional": mu >= 1e-4,
+                    "instance": k // 4,
+                    "cycle": (k // 2) % 2,
+                    "direction": "down" if k % 2 == 0 else "up",
+                    "gamma_nominal": float(gamma),
+                    "n": 1,
+                    "phi_mean": phi,
+                    "V_mean": N * (math.pi / 4.0) / phi,
+                    "V_var": math.nan,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def lattice_taps(H: float, N: int, mu: float, count: int) -> pd.DataFrame:
+    m = np.arange(count) % ((N - 2) // 2 + 1)
+    return pd.DataFrame(
+        {
+            "scene": f"H{H}_N{N}_mu{mu}",
+            "H": H,
+            "N": N,
+            "mu": mu,
+            "frictional": mu >= 1e-4,
+            "protocol": "ramp",
+            "V_rigid": np.asarray(ba.exact_volume(N, m, H)),
+            "on_model": True,
+        }
+    )
+
+
+def parabola(minimum: float, at: float, curvature: float = 2e-4):
+    return lambda g: minimum + curvature * (g - at) ** 2
+
+
+def claim(table: pd.DataFrame, name: str, scene: str | None = None) -> pd.Series:
+    rows = table[table.claim == name]
+    if scene is not None:
+        rows = rows[rows.scene == scene]
+    assert len(rows) == 1, rows
+    return rows.iloc[0]
+
+
+def test_a_parabolic_ramp_has_its_minimum_where_it_was_put():
+    """phi(Gamma) = 0.70 + 2e-4 (Gamma - 7)^2, noise 1e-3: the minimum at 7 within 2 s.e."""
+    steps = ramp_steps(1.846, 24, 0.5, parabola(0.70, 7.0), noise=1e-3)
+    table = claims_table(steps, lattice_taps(1.846, 24, 1e-5, 0))
+    row = claim(table, "phi_minimum")
+    assert row.verdict == "holds"
+    assert abs(row.value - 7.0) <= 2.0 * row.error
+    assert 0.0 < row.error < 1.5
+
+
+def test_a_flat_ramp_shows_no_minimum():
+    steps = ramp_steps(1.846, 24, 0.5, lambda g: 0.70, noise=1e-3)
+    row = claim(claims_table(steps, lattice_taps(1.846, 24, 1e-5, 0)), "phi_minimum")
+    assert row.verdict == "undecided"
+
+
+def test_frictionless_volumes_off_the_lattice_are_counted():
+    """One tap of 40 moved 0.01 sigma^2 off the lattice: 39/40 on it, verdict differs."""
+    taps = lattice_taps(1.28, 17, 1e-5, 40)
+    steps = ramp_steps(1.28, 17, 1e-5, parabola(0.633, 5.0, 1e-5), noise=2e-4)
+    assert claim(claims_table(steps, taps), "discrete_volumes").verdict == "holds"
+    taps.loc[3, "V_rigid"] += 0.01
+    row = claim(claims_table(steps, taps), "discrete_volumes")
+    assert row.value == pytest.approx(39 / 40, abs=1e-12)
+    assert row.verdict == "differs"
+
+
+def test_h128_frictional_dip_below_phi_smax_is_told_from_noise():
+    smax = ba.phi_limits(1.28)["phi_smax"]
+    taps = lattice_taps(1.28, 17, 1e-5, 0)
+    deep = ramp_steps(1.28, 17, 0.5, parabola(smax - 0.003, 5.0, 2e-5), noise=3e-4)
+    row = claim(claims_table(deep, taps), "below_phi_smax")
+    assert row.verdict == "holds"
+    assert row.value == pytest.approx(-0.003, abs=5 * row.error)
+    shallow = ramp_steps(1.28, 17, 0.5, parabola(smax + 0.003, 5.0, 2e-5), noise=3e-4)
+    assert claim(claims_table(shallow, taps), "below_phi_smax").verdict == "differs"
+
+
+def test_friction_extremes_compare_the_two_mu_at_one_width():
+    rough = ramp_steps(1.846, 24, 0.5, lambda g: 0.68 + 0.004 * g, noise=5e-4, seed=1)
+    smooth = ramp_steps(1.846, 24, 1e-5, lambda g: 0.70 + 0.001 * g, noise=5e-4, seed=2)
+    table = claims_table(pd.concat([rough, smooth]), lattice_taps(1.846, 24, 1e-5, 0))
+    lowest, highest = claim(table, "friction_lowest"), claim(table, "friction_highest")
+    assert lowest.value == pytest.approx(0.68 + 0.005 - 0.70 - 0.00125, abs=0.002)
+    assert (lowest.verdict, highest.verdict) == ("holds", "holds")
+
+
+def test_collapse_needs_two_widths_and_sees_a_shared_shape():
+    shape = parabola(0.0, 6.0, 1.0)
+    one = ramp_steps(1.846, 24, 0.5, lambda g: 0.70 + 0.0004 * shape(g), noise=2e-4)
+    table = claims_table(one, lattice_taps(1.846, 24, 1e-5, 0))
+    assert claim(table, "collapse", "frictional").verdict == "not measured"
+    # the same shape at another width, scaled to its own range, collapses onto the first
+    other = ramp_steps(1.78, 22, 0.5, lambda g: 0.65 + 0.0002 * shape(g), noise=1e-4, seed=3)
+    both = claims_table(pd.concat([one, other]), lattice_taps(1.846, 24, 1e-5, 0))
+    assert claim(both, "collapse", "frictional").verdict == "holds"
+    # a curve with its minimum elsewhere and a different shape does not
+    bent = ramp_steps(1.78, 22, 0.5, lambda g: 0.65 + 0.002 * abs(g - 2.0) ** 0.5, noise=1e-4)
+    apart = claims_table(pd.concat([one, bent]), lattice_taps(1.846, 24, 1e-5, 0))
+    assert claim(apart, "collapse", "frictional").verdict == "differs"
+
+
+def test_the_claims_table_is_the_same_on_every_build():
+    steps = ramp_steps(1.28, 17, 1e-5, parabola(0.633, 5.0, 1e-5), noise=2e-4)
+    taps = lattice_taps(1.28, 17, 1e-5, 20)
+    first, second = (
+        claims_table(steps, taps),
+        claims_table(steps.sample(frac=1, random_state=4), taps),
+    )
+    assert list(first.columns) == list(CLAIM_COLUMNS)
+    pd.testing.assert_frame_equal(first, second)
