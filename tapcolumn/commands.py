@@ -385,7 +385,8 @@ def _store_tables(args: argparse.Namespace) -> int:
     done = stored.store_tables(args.results, args.data, args.restart)
     print(
         f"{args.data}: {done.taps} taps of {len(done.scenes)} scenes "
-        f"({', '.join(done.scenes)}), lists of {done.listed_taps}, {done.bytes / 1e6:.2f} MB",
+        f"({', '.join(done.scenes)}), lists of {done.listed_taps}, {done.bytes / 1e6:.2f} MB; "
+        f"{done.engine_hours:.2f} core-hours of engine CPU",
         file=sys.stderr,
     )
     return 0

@@ -39,6 +39,7 @@ class Stored:
     taps: int
     listed_taps: int
     bytes: int
+    engine_hours: float  # engine CPU of every stored tap (timings' cpu_seconds), core-hours
 
 
 def _scene_of(dataset: Path, f: Path) -> str:
@@ -113,8 +114,13 @@ def store_tables(
     tables.replace_path(tmp, dest)
     n_taps = sum(len(f) for f in tables.iter_chains(layout.table(dest, "taps"), ["tap"]))
     size = sum(f.stat().st_size for f in dest.rglob("*") if f.is_file())
+    cpu = tables.read_table(layout.table(dest, "timings"))["cpu_seconds"].sum() / 3600.0
     return Stored(
-        sorted(set(_partitions(layout.table(dest, "taps")).values())), n_taps, listed, size
+        sorted(set(_partitions(layout.table(dest, "taps")).values())),
+        n_taps,
+        listed,
+        size,
+        float(cpu),
     )
 
 

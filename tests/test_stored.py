@@ -89,6 +89,10 @@ def test_pieces_merge_scene_by_scene_and_restoring_a_piece_changes_nothing(tmp_p
         )
     steps = tables.read_table(layout.table(dest, "steps"))
     assert sorted(steps.scene.unique()) == done.scenes and len(steps) == 4
+    cpu = sum(
+        tables.read_table(layout.table(r, "timings")).cpu_seconds.sum() for r in (wide, narrow)
+    )
+    assert done.engine_hours == pytest.approx(cpu / 3600.0, rel=1e-12)
     # Fig. 1's taps only: the lowest and highest phi of each width, their lists as the run's
     lists = tables.read_taps(layout.table(dest, "taps_lists"))
     chosen = extreme_columns(merged)
