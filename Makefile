@@ -47,10 +47,12 @@ figures: venv
 # every figure of the reproduction from its stored tables (data/reproduction, tapcolumn.stored;
 # docs/reproduction.md): no engine runs; the figures land in results/reproduction/figures/ and
 # the claims table in results/reproduction/claims.md
-PAPER_DATA ?= data/reproduction
+# the same from the Box2D run of the design: make paper PAPER_RUN=reproduction_box2d
+PAPER_RUN ?= reproduction
+PAPER_DATA ?= data/$(PAPER_RUN)
 paper: venv
 	$(BIN)/snakemake figures paper_claims --profile workflow/profiles/default --cores $(CORES) \
-	  --configfile config/reproduction.yaml --config from_tables=$(PAPER_DATA)
+	  --configfile config/reproduction.yaml --config run=$(PAPER_RUN) from_tables=$(PAPER_DATA)
 
 # one piece of the reproduction, the scenes of one width (WIDTH=1.28, or a list [1.28,1.48]):
 # its chains, its tables, then its tables merged into data/reproduction (hours at H >= 1.78:
