@@ -2,9 +2,10 @@
 # paper on an annealed ramp Gamma 20 -> 1.25 -> 20 in steps of 1.25 (16 values per branch, the
 # bottom and top values tapped once per branch), 2 cycles, 3 taps per step of which the last is
 # kept: about one independent sample of phi per instance, branch and cycle. The information is
-# in independent pours, so the instances are set per scene from the spread of phi over pours:
-# 25 at H = 1.846, 2 at H = 1.28; H = 1.78 and 1.48 are provisional until the first piece of the
-# study has measured their spreads. Fig. 5's steady states come from pours too (200 x 7 taps),
+# in independent pours, so the instances are set per scene from the spread of phi over pours
+# (data/studies/paired_pours.csv at H = 1.846 and 1.28, data/studies/reproduction_spreads.md at
+# 1.48 and 1.78, LIGGGHTS accurate): 25 at H = 1.846, 20 and 11 (mu = 0.5, 1e-5) at 1.78, 2 at
+# 1.48 and 1.28 (tests/test_studies.py checks the counts meet the measured sizing). Fig. 5's steady states come from pours too (200 x 7 taps),
 # which the chains cannot express yet: they are off here (config/histograms.yaml is the paper's
 # own 1000-tap chain). Totals: docs/reproduction.md, "The budget". The Box2D run of the same
 # design:
@@ -21,10 +22,10 @@ material:
 scenes:
   - {H: 1.28, mu: 0.5, instances: 2}
   - {H: 1.28, mu: 1.0e-5, instances: 2}
-  - {H: 1.48, mu: 0.5, instances: 8} # provisional
-  - {H: 1.48, mu: 1.0e-5, instances: 8} # provisional
-  - {H: 1.78, mu: 0.5, instances: 25} # provisional
-  - {H: 1.78, mu: 1.0e-5, instances: 25} # provisional
+  - {H: 1.48, mu: 0.5, instances: 2}
+  - {H: 1.48, mu: 1.0e-5, instances: 2}
+  - {H: 1.78, mu: 0.5, instances: 20}
+  - {H: 1.78, mu: 1.0e-5, instances: 11}
   - {H: 1.846, mu: 0.5, instances: 25}
   - {H: 1.846, mu: 1.0e-5, instances: 25}
 

@@ -1221,3 +1221,27 @@ def test_legacy_runs_get_the_equal_height_n_and_the_volume_of_their_kept_tap():
     assert row.N == 24 and row.engine == "liggghts"
     assert abs(row.V_rigid_mean - 24 * math.pi / 4 / 0.7) < 1e-12 and row.V_rigid_m2 == 0.0
     assert row.cpu_per_tap_kept == 0.9
+
+
+def test_reproduction_instances_meet_the_measured_pour_spreads():
+    """config/reproduction.yaml's instances at H = 1.48 and 1.78 are at least what the stored
+    spreads over pours ask for (LIGGGHTS accurate, analysis.instance_sizing), and at least 2
+    (sigma_V^2's error bars come from instances); the stored table is the stored runs'
+    summary."""
+    from analysis import instance_sizing
+
+    runs = cache.read_runs(DATA / "reproduction_spreads_runs.csv")
+    spreads = instance_sizing.pour_spreads(summaries.pour_cells(runs))
+    stored = pd.read_csv(DATA / "reproduction_spreads.csv")
+    pd.testing.assert_frame_equal(spreads.reset_index(drop=True), stored, rtol=1e-12)
+    config = yaml.safe_load((cfg.REPO / "config" / "reproduction.yaml").read_text())
+    cycles = config["protocol"]["cycles"]
+    sizes = instance_sizing.scene_instances(
+        spreads[spreads.setting == "accurate"], summarise.REPRODUCTION_TARGET_SE, 2 * cycles
+    )
+    assert len(sizes) == 4
+    for size in sizes.itertuples():
+        (scene,) = [
+            s for s in config["scenes"] if s["H"] == size.H and math.isclose(s["mu"], size.mu)
+        ]
+        assert scene["instances"] >= max(2, size.instances), scene

@@ -95,6 +95,7 @@ STORED = {
     },
     "reproduction_spreads": {
         "reproduction_spreads.csv": None,
+        "reproduction_spreads.md": None,
         "runs.csv": "reproduction_spreads_runs.csv",
     },
     "fig5_pours": {
