@@ -420,3 +420,31 @@ def claims_markdown(table: pd.DataFrame) -> str:
             f"| {row.detail} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def side_by_side_markdown(claims: dict[str, pd.DataFrame]) -> str:
+    """Several runs' claims tables as one markdown table: a value +- error (verdict) column per
+    run, rows matched on (claim, scene); the runs in the given order."""
+    names = list(claims)
+    keyed = {
+        name: {(r.claim, r.scene): r for r in table.itertuples(index=False)}
+        for name, table in claims.items()
+    }
+    keys = list(dict.fromkeys(k for name in names for k in keyed[name]))
+    lines = [
+        "| claim | scene | " + " | ".join(names) + " |",
+        "| --- | --- |" + " --- |" * len(names),
+    ]
+    for claim, scene in keys:
+        cells = []
+        for name in names:
+            row = keyed[name].get((claim, scene))
+            if row is None:
+                cells.append("-")
+                continue
+            value = _number(row.value)
+            if isinstance(row.error, float) and not math.isnan(row.error):
+                value += f" ± {_number(row.error, 2)}"
+            cells.append(f"{value} ({row.verdict})")
+        lines.append(f"| {CLAIM_TEXT.get(claim, claim)} | {scene} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"

@@ -17,6 +17,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import pandas as pd
+
 from analysis import bowles_ashwin, paper_claims
 from analysis.figures import draw_figure, figure_reads
 from tapcolumn import config as cfg
@@ -408,6 +410,23 @@ def _claims(args: argparse.Namespace) -> int:
     table.to_csv(args.out.with_suffix(".csv"), index=False, float_format="%.10g")
     args.out.with_suffix(".md").write_text(paper_claims.claims_markdown(table))
     print(args.out.with_suffix(".md"))
+    return 0
+
+
+def _setup_claims_side_by_side(p: argparse.ArgumentParser) -> None:
+    p.add_argument("claims", type=Path, nargs="+", metavar="NAME=CLAIMS_CSV")
+
+
+@command("claims-side-by-side", _setup_claims_side_by_side)
+def _claims_side_by_side(args: argparse.Namespace) -> int:
+    """Print several runs' claims.csv as one markdown table, a column per run."""
+    runs = {}
+    for item in map(str, args.claims):
+        name, sep, path = item.partition("=")
+        if not sep or not Path(path).is_file():
+            raise TapcolumnError(f"claims-side-by-side: {item!r} is not NAME=<existing claims.csv>")
+        runs[name] = pd.read_csv(path)
+    print(paper_claims.side_by_side_markdown(runs), end="")
     return 0
 
 

@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from analysis import bowles_ashwin as ba
-from analysis.paper_claims import CLAIM_COLUMNS, claims_table
+from analysis.paper_claims import CLAIM_COLUMNS, claims_table, side_by_side_markdown
 
 GAMMAS = np.arange(1.25, 20.01, 1.25)
 
@@ -148,3 +148,16 @@ def test_the_claims_table_is_the_same_on_every_build():
     )
     assert list(first.columns) == list(CLAIM_COLUMNS)
     pd.testing.assert_frame_equal(first, second)
+
+
+def test_side_by_side_matches_rows_on_claim_and_scene():
+    steps = ramp_steps(1.28, 17, 1e-5, parabola(0.633, 5.0, 1e-5), noise=2e-4)
+    one = claims_table(steps, lattice_taps(1.28, 17, 1e-5, 20))
+    other = one[one.claim != "phi_minimum"]
+    text = side_by_side_markdown({"liggghts": one, "box2d": other})
+    lines = text.splitlines()
+    assert lines[0] == "| claim | scene | liggghts | box2d |"
+    assert len(lines) == 2 + len(one)
+    (minimum,) = [line for line in lines if line.startswith("| phi(Gamma) has a minimum")]
+    row = claim(one, "phi_minimum")
+    assert minimum.endswith(f"({row.verdict}) | - |")
