@@ -152,12 +152,14 @@ def test_a_stored_segment_re_run_from_its_stored_restart_gives_the_stored_rows(r
         check=True,
         capture_output=True,
     )
-    rows = pd.read_parquet(tmp_path / layout.SEGMENT_TAPS)
+    # a segment's phi and V are the measured ones; the run's tables name them so (tables.py)
+    segment_rows = pd.read_parquet(tmp_path / layout.SEGMENT_TAPS)
+    rows = segment_rows.rename(columns={"phi": "phi_measured", "V": "V_measured"})
     taps = tables.read_taps(REPRODUCTION_DATA / "taps.parquet", rows={"scene": scene, "kind": kind})
     kept = taps[(taps.instance == instance) & taps.tap.isin(rows.tap)].reset_index(drop=True)
     assert len(kept) == len(rows) > 0
     common = [c for c in kept.columns if c in rows.columns and c not in MACHINE_COLUMNS]
-    assert {"phi", "V", "V_rigid", "gap_code", "steps", "settle_time"} <= set(common), common
+    assert {"phi_measured", "V_rigid", "gap_code", "steps", "settle_time"} <= set(common), common
     # the engine's counts and codes bit for bit; floats to 1e-12, the room numpy's reductions
     # take on another CPU's SIMD width (a changed engine trajectory changes the packing, and
     # with it steps and gap_code, long before it moves a float in its 12th digit)
