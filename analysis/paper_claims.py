@@ -17,6 +17,7 @@ collapse).
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable, Iterator
 
 import numpy as np
@@ -274,9 +275,11 @@ def _sigma_vs_model(curve: pd.DataFrame) -> dict[str, object]:
         r = np.where(np.isfinite(r), r, np.nan)
         return np.nanmean(r, axis=-1)
 
-    value = float(np.exp(log_ratio(curve.phi.to_numpy(), curve.V_var.to_numpy())))
-    draws = np.exp(log_ratio(curve.attrs["phi_draws"], curve.attrs["var_draws"]))
-    error = float(np.nanstd(draws, ddof=1))
+    with warnings.catch_warnings():  # a constant column (sigma_V^2 = 0) has no ratio: NaN
+        warnings.simplefilter("ignore", RuntimeWarning)
+        value = float(np.exp(log_ratio(curve.phi.to_numpy(), curve.V_var.to_numpy())))
+        draws = np.exp(log_ratio(curve.attrs["phi_draws"], curve.attrs["var_draws"]))
+        error = float(np.nanstd(draws, ddof=1))
     return _row(
         curve,
         "sigma_vs_model",
@@ -331,6 +334,11 @@ def _collapse(curves: dict[str, pd.DataFrame]) -> Iterator[dict[str, object]]:
         attrs = {"scene": "frictional" if frictional else "frictionless"}
         if len({float(c.attrs["H"]) for c in group}) < 2:
             yield _row(attrs, "collapse", detail="needs two widths or more")
+            continue
+        flat = [str(c.attrs["scene"]) for c in group if not c.phi.max() > c.phi.min()]
+        if flat:
+            detail = f"{', '.join(flat)}: phi the same at every Gamma, nothing to scale"
+            yield _row(attrs, "collapse", detail=detail)
             continue
         scaled = [_scaled(c.gamma.to_numpy(), c.phi.to_numpy()) for c in group]
         grid = np.linspace(max(x.min() for x, _ in scaled), min(x.max() for x, _ in scaled), 25)

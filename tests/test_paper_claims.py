@@ -161,3 +161,14 @@ def test_side_by_side_matches_rows_on_claim_and_scene():
     (minimum,) = [line for line in lines if line.startswith("| phi(Gamma) has a minimum")]
     row = claim(one, "phi_minimum")
     assert minimum.endswith(f"({row.verdict}) | - |")
+
+
+def test_a_flat_curve_cannot_be_scaled_so_no_collapse_verdict():
+    """A chain that keeps its packing gives the same phi at every Gamma (Box2D frictionless):
+    phi' is undefined, so the collapse is not measured rather than failed."""
+    shape = parabola(0.0, 6.0, 1.0)
+    curved = ramp_steps(1.846, 24, 1e-5, lambda g: 0.70 + 0.0004 * shape(g), noise=2e-4)
+    flat = ramp_steps(1.48, 18, 1e-5, lambda g: 0.59, noise=0.0)
+    table = claims_table(pd.concat([curved, flat]), lattice_taps(1.846, 24, 1e-5, 0))
+    row = claim(table, "collapse", "frictionless")
+    assert row.verdict == "not measured" and "H1.48_N18_mu1e-05" in row.detail
