@@ -183,7 +183,7 @@ def planned_segments(workdir: Path, config: Path, *args: str) -> list[str]:
 
 def test_a_piece_of_the_reproduction_plans_only_its_widths_segments(tmp_path):
     """only_widths=1.28 plans the H = 1.28 chains of config/reproduction.yaml, every segment of
-    them and nothing else: 2 scenes x 2 instances x 16 segments."""
+    them and nothing else: 2 scenes x 2 instances x 16 segments; only_mu narrows it further."""
     reproduction = REPO / "config" / "reproduction.yaml"
     jobs = planned_segments(tmp_path, reproduction, "tables", "--config", "only_widths=1.28")
     assert len(jobs) == 2 * 2 * 16, len(jobs)
@@ -191,6 +191,11 @@ def test_a_piece_of_the_reproduction_plans_only_its_widths_segments(tmp_path):
     bad = snakemake(tmp_path, "-n", "--config", "only_widths=1.5", config=reproduction, check=False)
     assert bad.returncode != 0
     assert "only_widths=1.5: no scene of the config has that H" in bad.stdout + bad.stderr
+    # one friction of one width: that scene's 20 chains (instances) only, as the whole study's
+    jobs = planned_segments(
+        tmp_path, reproduction, "tables", "--config", "only_widths=1.78", "only_mu=0.5"
+    )
+    assert len(jobs) == 20 * 16 and all("scene=H1.78_N22_mu0.5," in j for j in jobs), jobs[:3]
 
 
 def test_a_configfile_study_is_that_file_plus_the_defaults(tmp_path):

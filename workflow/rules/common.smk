@@ -1,5 +1,6 @@
 # Validate the config once (one-line errors naming the field), then derive every target list.
 import copy
+import math
 import shlex
 import sys
 from pathlib import Path
@@ -42,28 +43,37 @@ if TABLES_DIR is not None and not (TABLES_DIR / "steps.parquet").is_file():
     raise WorkflowError(
         f"from_tables={TABLES_DIR}: no stored tables there (no steps.parquet)"
     )
-# `only_widths` (command line only: one H or a list) keeps the scenes of those widths: one piece
-# of a study run at a time (docs/reproduction.md). A scene's segments depend on its own share of
-# the config only, so a piece's chains are the whole study's
-ONLY_WIDTHS = config.pop("only_widths", None)
-if ONLY_WIDTHS is not None:
-    _widths = ONLY_WIDTHS if isinstance(ONLY_WIDTHS, list) else [ONLY_WIDTHS]
+# `only_widths` and `only_mu` (command line only: one value or a list) keep the scenes of those
+# widths / friction coefficients: one piece of a study run at a time (docs/reproduction.md). A
+# scene's segments depend on its own share of the config only, so a piece's chains are the
+# whole study's
+
+
+def keep_scenes(key: str, field: str, default: float) -> None:
+    wanted = config.pop(key, None)
+    if wanted is None:
+        return
+    values = wanted if isinstance(wanted, list) else [wanted]
     try:
-        _widths = [float(w) for w in _widths]
+        values = [float(v) for v in values]
     except (TypeError, ValueError):
         raise WorkflowError(
-            f"only_widths={ONLY_WIDTHS}: not a width or a list of widths"
+            f"{key}={wanted}: not a number or a list of numbers"
         ) from None
-    _kept = [
+    kept = [
         sc
         for sc in config.get("scenes", [])
-        if any(abs(float(sc.get("H", -1)) - w) < 1e-9 for w in _widths)
-    ]
-    if not _kept:
-        raise WorkflowError(
-            f"only_widths={ONLY_WIDTHS}: no scene of the config has that H"
+        if any(
+            math.isclose(float(sc.get(field, default)), v, rel_tol=1e-9) for v in values
         )
-    config["scenes"] = _kept
+    ]
+    if not kept:
+        raise WorkflowError(f"{key}={wanted}: no scene of the config has that {field}")
+    config["scenes"] = kept
+
+
+keep_scenes("only_widths", "H", -1.0)
+keep_scenes("only_mu", "mu", 0.5)
 # a --configfile's `studies:` section replaces those studies of config/studies.yaml (studies.smk)
 STUDIES_OVERRIDES = config.pop("studies", {})
 try:
