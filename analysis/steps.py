@@ -188,15 +188,7 @@ def pool_cycles(steps: pd.DataFrame) -> pd.DataFrame:
     Columns: n, phi_mean and V_mean (tap-weighted), V_var (ddof=1 variance of the pooled taps,
     from the steps' n, means and variances), cycles.
     """
-    return pool_steps(steps, [*_present(CURVE_KEYS, steps), "instance"])
-
-
-def pool_steps(steps: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
-    """The averaged taps of all step rows sharing ``keys``, pooled exactly.
-
-    Columns: keys, n, phi_mean and V_mean (tap-weighted), V_var (ddof=1 variance of the pooled
-    taps, from the steps' n, means and variances; NaN for one tap), cycles (step rows pooled).
-    """
+    keys = [*_present(CURVE_KEYS, steps), "instance"]
     df = steps[[*keys, "n", "phi_mean", "V_mean", "V_var"]].copy()
     df["_wphi"] = df["n"] * df["phi_mean"]
     df["_wv"] = df["n"] * df["V_mean"]
