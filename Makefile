@@ -66,7 +66,7 @@ reproduction-piece: venv engine
 
 # everything: engine, workflow and SLURM tests included (CI runs this via .ci/run)
 test: venv engine slurm-deps
-	$(BIN)/python -m pytest tests
+	$(BIN)/python -m pytest tests --durations=30
 
 test-quick: venv
 	$(BIN)/python -m pytest tests -m "not engine and not workflow and not slurm and not lammps and not slow"

@@ -25,6 +25,7 @@ import pandas as pd
 from numpy.typing import NDArray
 
 from analysis import bowles_ashwin as ba
+from analysis.pour_canonical import FRICTIONLESS_MU
 from analysis.scaling import locate_minimum
 
 CLAIM_COLUMNS = (
@@ -364,6 +365,84 @@ def _collapse(curves: dict[str, pd.DataFrame]) -> Iterator[dict[str, object]]:
         )
 
 
+LOW_GAMMA = 3.0
+"""Below this Gamma the paper finds the histograms "far from" canonical; above, a fair fit."""
+CANONICAL_P = 0.05
+"""A G-test p below this rejects the canonical histogram."""
+
+
+def _steady_scene(r: pd.Series) -> dict[str, object]:
+    return {"scene": f"H{r.H:g}_N{int(r.N)}_mu{r.mu:g} Gamma={r.gamma:g}", "H": r.H, "mu": r.mu}
+
+
+def _lam_chi(r: pd.Series) -> dict[str, object]:
+    return _row(
+        _steady_scene(r),
+        "lam_chi",
+        value=float(r.lam_chi),
+        error=float(r.lam_chi_se),
+        reference=float(r.paper_lam_chi),
+        verdict=_agrees(float(r.lam_chi), float(r.paper_lam_chi), float(r.lam_chi_se)),
+        detail=f"{int(r.taps)} kept taps of {int(r.pours)} pours, {int(r.states)} states; "
+        "s.e. by jackknife over pours",
+    )
+
+
+def _canonical_fit(r: pd.Series) -> dict[str, object]:
+    # the test on one tap per pour: the taps of a pour are correlated, the pours are not
+    p = float(r.p_one_per_pour)
+    canonical_expected = float(r.gamma) > LOW_GAMMA
+    fits = p >= CANONICAL_P
+    return _row(
+        _steady_scene(r),
+        "canonical_fit" if canonical_expected else "not_canonical_low_gamma",
+        value=p,
+        reference=CANONICAL_P,
+        verdict=("holds" if fits == canonical_expected else "differs")
+        if np.isfinite(p)
+        else "undecided",
+        detail=f"G-test p on the last tap of each of {int(r.pours)} pours (p = {r.p:.2g} on "
+        "every kept tap, as the paper's)",
+    )
+
+
+def _densest_unsampled(r: pd.Series) -> dict[str, object]:
+    share, error = float(r.densest_share), float(r.densest_share_se)
+    if share == 0.0:
+        verdict = "holds"
+    else:
+        verdict = "differs" if share > 2.0 * error else "undecided"
+    reference, detail = math.nan, f"{int(r.taps)} kept taps of {int(r.pours)} pours"
+    if np.isfinite(r.lam_chi) and r.lam_chi != 0.0:
+        reference = float(ba.canonical_pmf(int(r.N), float(r.H), float(r.lam_chi))[0])
+        detail += f"; the canonical share at the fitted lam_chi {r.lam_chi:.3f} is {reference:.3f}"
+    return _row(
+        _steady_scene(r),
+        "densest_unsampled",
+        value=share,
+        error=error,
+        reference=reference,
+        verdict=verdict,
+        detail=detail,
+    )
+
+
+def steady_claims(table: pd.DataFrame, setting: str) -> pd.DataFrame:
+    """Fig. 5's claims from a steady-state table of independent pours (the study fig5_pours'
+    ``fig5_pours.csv``, analysis.pour_canonical.steady_state_table), for one setting: per
+    frictionless Gamma the fitted lam_chi against the paper's and whether the canonical
+    histogram fits (it should not at low Gamma), and at the largest Gamma, per mu, the share of
+    taps in the densest state (the paper: never sampled)."""
+    mine = table[table["setting"] == setting].sort_values(["mu", "gamma"], kind="stable")
+    rows = []
+    frictionless = mine[mine["mu"] < FRICTIONLESS_MU].dropna(subset=["lam_chi"])
+    rows += [_lam_chi(r) for _, r in frictionless.iterrows() if np.isfinite(r.paper_lam_chi)]
+    rows += [_canonical_fit(r) for _, r in frictionless.iterrows()]
+    top = mine[np.isclose(mine["gamma"], mine["gamma"].max())].dropna(subset=["densest_share"])
+    rows += [_densest_unsampled(r) for _, r in top.iterrows()]
+    return pd.DataFrame(rows, columns=list(CLAIM_COLUMNS))
+
+
 SCENE_CLAIMS: tuple[
     tuple[Callable[[pd.DataFrame], dict[str, object]], Callable[[dict], bool]], ...
 ] = (
@@ -405,6 +484,10 @@ CLAIM_TEXT = {
     "friction_lowest": "friction gives the lowest phi (frictional - frictionless lowest)",
     "friction_highest": "friction gives the highest phi (frictional - frictionless highest)",
     "collapse": "the phi'-Gamma' curves collapse (spread of phi', noise level)",
+    "lam_chi": "H = 1.846 frictionless canonical fit: lam_chi (paper's value)",
+    "canonical_fit": "the canonical histogram fits at intermediate and high Gamma (G-test p)",
+    "not_canonical_low_gamma": "low Gamma histograms are far from canonical (G-test p)",
+    "densest_unsampled": "high Gamma never samples the densest state (share of taps)",
 }
 
 

@@ -213,6 +213,52 @@ def pool_cycles(steps: pd.DataFrame) -> pd.DataFrame:
     return out.reset_index()
 
 
+def pooled_fluctuations(steps: pd.DataFrame) -> pd.DataFrame:
+    """sigma_V^2 per scene and Gamma from the taps of every instance, cycle and branch pooled
+    exactly, with its standard error by jackknife over instances (delete one instance).
+
+    For designs with few taps per step and many instances (config/reproduction.yaml), where
+    ``fluctuations``' per-instance variances rest on a handful of taps each. Columns: as
+    ``fluctuations``, direction ``both``; V_var_std is the jackknife s.e. (NaN for one instance).
+    """
+    keys = _present(CURVE_KEYS, steps, ("direction",))
+    df = steps[[*keys, "instance", "n", "phi_mean", "V_mean", "V_var"]].copy()
+    # per-tap sums: count, sum of V, sum of V^2 (within-step variance restored), sum of phi
+    df["_s1"] = df["n"] * df["V_mean"]
+    df["_s2"] = (df["n"] - 1) * df["V_var"].fillna(0.0) + df["n"] * df["V_mean"] ** 2
+    df["_sphi"] = df["n"] * df["phi_mean"]
+    sums = ["n", "_s1", "_s2", "_sphi"]
+    inst = df.groupby([*keys, "instance"], sort=True, dropna=False, observed=True)[sums].sum()
+    total = inst.groupby(level=keys, sort=True, dropna=False, observed=True).transform("sum")
+
+    def variance(t: pd.DataFrame) -> pd.Series:
+        n = t["n"].astype(float)
+        return ((t["_s2"] - t["_s1"] ** 2 / n) / (n - 1)).where(n > 1)
+
+    leave_one_out = variance(total - inst)
+    k = inst.groupby(level=keys, sort=True, dropna=False, observed=True).size()
+    spread = leave_one_out.groupby(level=keys, sort=True, dropna=False, observed=True).agg(
+        lambda v: float(((v - v.mean()) ** 2).sum())
+    )
+    whole = inst.groupby(level=keys, sort=True, dropna=False, observed=True)[sums].sum()
+    out = pd.DataFrame(
+        {
+            "phi_mean": whole["_sphi"] / whole["n"],
+            "V_var": variance(whole),
+            "V_var_std": np.sqrt((k - 1) / k * spread).where(k > 1),
+            "instances": k.astype(np.int64),
+            "n": whole["n"].astype(np.int64),
+        }
+    ).reset_index()
+    if "direction" in steps.columns:
+        out.insert(
+            keys.index("gamma_nominal") if "gamma_nominal" in keys else len(keys),
+            "direction",
+            "both",
+        )
+    return out
+
+
 def fluctuations(steps: pd.DataFrame) -> pd.DataFrame:
     """sigma_V^2 per Gamma step: mean and std (ddof=1) over instances of the cycle-pooled V_var.
 

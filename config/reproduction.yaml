@@ -50,3 +50,8 @@ outputs:
 
 steady:
   widths: []
+
+# one kept tap per step: Fig. 6 pools every instance, cycle and branch of a Gamma (jackknife error
+# bars over instances), as the claims do
+analysis:
+  fluctuations_pool: all

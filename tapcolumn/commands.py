@@ -398,6 +398,12 @@ def _setup_claims(p: argparse.ArgumentParser) -> None:
     p.add_argument("--steps", type=Path, required=True, help="steps.parquet")
     p.add_argument("--taps", type=Path, required=True, help="taps.parquet (dataset or one file)")
     p.add_argument("--out", type=Path, required=True, help="output stem (writes .csv and .md)")
+    p.add_argument(
+        "--steady",
+        type=Path,
+        help="a steady-state table of pours (fig5_pours.csv): adds Fig. 5's claims",
+    )
+    p.add_argument("--setting", help="the --steady table's setting to read (e.g. accurate, box2d)")
 
 
 @command("claims", _setup_claims)
@@ -406,6 +412,13 @@ def _claims(args: argparse.Namespace) -> int:
     columns = ["scene", "H", "N", "mu", "frictional", "protocol", "V_rigid", "on_model"]
     taps = tables.read_taps(args.taps, columns, rows={"protocol": "ramp"})
     table = paper_claims.claims_table(tables.read_table(args.steps), taps)
+    if args.steady is not None:
+        if not args.steady.is_file() or args.setting is None:
+            raise TapcolumnError(
+                f"claims: --steady {args.steady} needs an existing file and --setting"
+            )
+        steady = paper_claims.steady_claims(pd.read_csv(args.steady), args.setting)
+        table = pd.concat([table, steady], ignore_index=True)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     table.to_csv(args.out.with_suffix(".csv"), index=False, float_format="%.10g")
     args.out.with_suffix(".md").write_text(paper_claims.claims_markdown(table))

@@ -9,7 +9,12 @@ import pandas as pd
 import pytest
 
 from analysis import bowles_ashwin as ba
-from analysis.paper_claims import CLAIM_COLUMNS, claims_table, side_by_side_markdown
+from analysis.paper_claims import (
+    CLAIM_COLUMNS,
+    claims_table,
+    side_by_side_markdown,
+    steady_claims,
+)
 
 GAMMAS = np.arange(1.25, 20.01, 1.25)
 
@@ -172,3 +177,55 @@ def test_a_flat_curve_cannot_be_scaled_so_no_collapse_verdict():
     table = claims_table(pd.concat([curved, flat]), lattice_taps(1.846, 24, 1e-5, 0))
     row = claim(table, "collapse", "frictionless")
     assert row.verdict == "not measured" and "H1.48_N18_mu1e-05" in row.detail
+
+
+def steady_row(setting: str, mu: float, gamma: float, **values: float) -> dict[str, object]:
+    """One row of a fig5_pours.csv-like steady-state table at the paper's Fig. 5 scene."""
+    row: dict[str, object] = {"setting": setting, "engine": setting, "H": 1.846, "N": 24}
+    row |= {"mu": mu, "gamma": gamma, "pours": 80, "taps": 400, "states": 5}
+    row |= {"densest_share": 0.0, "densest_share_se": 0.0, "lam_chi": math.nan}
+    row |= {"lam_chi_se": math.nan, "p": math.nan, "p_one_per_pour": math.nan}
+    row |= {"paper_lam_chi": {1.9: 0.52, 5.1: 0.58, 14.4: 0.38}[gamma] if mu < 1e-3 else math.nan}
+    return row | values
+
+
+def test_steady_claims_give_the_verdicts_their_numbers_imply() -> None:
+    """lam_chi within 2 s.e. of the paper's holds, 5 s.e. away differs; a rejected canonical
+    fit at low Gamma holds and at high Gamma differs; a densest share of 0 holds, 0.16 +- 0.02
+    differs, and its reference is the canonical share at the fitted lam_chi; other settings'
+    rows are not read."""
+    table = pd.DataFrame(
+        [
+            steady_row("accurate", 1e-5, 1.9, lam_chi=0.50, lam_chi_se=0.02, p_one_per_pour=0.001),
+            steady_row("accurate", 1e-5, 5.1, lam_chi=0.68, lam_chi_se=0.02, p_one_per_pour=0.3),
+            steady_row(
+                "accurate",
+                1e-5,
+                14.4,
+                lam_chi=0.39,
+                lam_chi_se=0.01,
+                p_one_per_pour=0.01,
+                densest_share=0.16,
+                densest_share_se=0.02,
+            ),
+            steady_row("accurate", 0.5, 14.4),
+            steady_row("box2d", 1e-5, 5.1, lam_chi=0.1, lam_chi_se=0.01, p_one_per_pour=0.0),
+        ]
+    )
+    claims = steady_claims(table, "accurate")
+    assert list(claims.columns) == list(CLAIM_COLUMNS)
+    verdict = {(r.claim, r.scene.split("Gamma=")[1], r.mu): r.verdict for r in claims.itertuples()}
+    assert verdict == {
+        ("lam_chi", "1.9", 1e-5): "holds",
+        ("lam_chi", "5.1", 1e-5): "differs",
+        ("lam_chi", "14.4", 1e-5): "holds",
+        ("not_canonical_low_gamma", "1.9", 1e-5): "holds",
+        ("canonical_fit", "5.1", 1e-5): "holds",
+        ("canonical_fit", "14.4", 1e-5): "differs",
+        ("densest_unsampled", "14.4", 0.5): "holds",
+        ("densest_unsampled", "14.4", 1e-5): "differs",
+    }
+    densest = claims[(claims.claim == "densest_unsampled") & (claims.mu < 1e-3)].iloc[0]
+    assert densest.reference == pytest.approx(ba.canonical_pmf(24, 1.846, 0.39)[0], rel=1e-12)
+    assert 0.0 < densest.reference < 1.0
+    assert steady_claims(table, "no such setting").empty

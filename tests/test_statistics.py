@@ -142,6 +142,39 @@ def test_pool_cycles_equals_variance_of_the_pooled_taps() -> None:
     assert pooled["phi_mean"].iloc[0] == pytest.approx(taps["phi"].mean(), rel=1e-12)
 
 
+def test_pooled_fluctuations_pool_every_tap_and_jackknife_over_instances() -> None:
+    """sigma_V^2 of all instances, cycles and branches pooled equals the variance of the raw
+    taps (rtol 1e-10), and its s.e. equals the delete-one-instance jackknife done by hand."""
+    rng = np.random.default_rng(5)
+    raw, rows = [], []
+    for instance, cycle, direction in itertools.product(range(4), range(2), ("down", "up")):
+        n = 2 + instance  # unequal steps, so the pooling must weight by taps
+        v = rng.normal(20.0 + 0.3 * instance, 1.0 + 0.2 * cycle, size=n)
+        phi = rng.random(n)
+        raw.append(pd.DataFrame({"instance": instance, "V": v, "phi": phi}))
+        rows.append(
+            {
+                "scene": "s",
+                "H": 1.78,
+                "N": 22,
+                "mu": 0.5,
+                "frictional": True,
+                "direction": direction,
+            }
+            | {"gamma_nominal": 5.0, "instance": instance, "cycle": cycle, "n": n}
+            | {"phi_mean": phi.mean(), "V_mean": v.mean(), "V_var": np.var(v, ddof=1)}
+        )
+    taps = pd.concat(raw, ignore_index=True)
+    out = steps.pooled_fluctuations(pd.DataFrame(rows))
+    assert len(out) == 1 and out["direction"].iloc[0] == "both"
+    assert out["n"].iloc[0] == len(taps) and out["instances"].iloc[0] == 4
+    assert out["V_var"].iloc[0] == pytest.approx(np.var(taps["V"], ddof=1), rel=1e-10)
+    assert out["phi_mean"].iloc[0] == pytest.approx(taps["phi"].mean(), rel=1e-12)
+    loo = np.array([np.var(taps.V[taps.instance != k], ddof=1) for k in range(4)])
+    jackknife = math.sqrt(3 / 4 * ((loo - loo.mean()) ** 2).sum())
+    assert out["V_var_std"].iloc[0] == pytest.approx(jackknife, rel=1e-9)
+
+
 def test_locate_minimum_recovers_a_noisy_parabola() -> None:
     rng = np.random.default_rng(7)
     gamma = np.array([1.0, 1.5, 2.2, 3.0, 4.1, 5.0, 6.3, 7.5, 9.0, 12.0, 15.0, 20.0])

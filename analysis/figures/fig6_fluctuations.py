@@ -1,19 +1,22 @@
 """Fig. 6: volume fluctuations sigma_V^2 vs packing fraction phi, one panel per channel width H.
 
-Reads the steps table.  For every Gamma step (scene, direction, Gamma) each instance's sigma_V^2
-is the variance of its averaged taps pooled over cycles (``analysis.steps.pool_cycles``); a point
-is the mean over instances against their mean phi, its error bar the standard deviation over
-instances (none with one instance).  Frictional red, frictionless blue; down-ramps filled,
-up-ramps open.  Solid black line: the large-N model, sigma_V^2 = N * volume_variance_per_disk
-against phi_of_theta over the whole allowed range 0 < theta < 1/2 (paper eq. 3); dashed grey: the
-exact finite-N canonical variance against the canonical mean phi (both branches of lam_chi), which
-is what an N-disk column in the Edwards ensemble would show (``analysis.model_curves``,
-``analysis.ensemble_tests.exact_fluctuation_curve``).  The arrow marks phi_Smax.
+Reads the steps table. For every Gamma step (scene, direction, Gamma) each instance's sigma_V^2 is
+the variance of its averaged taps pooled over cycles (``analysis.steps.pool_cycles``); a point is
+the mean over instances against their mean phi, its error bar the standard deviation over instances
+(none with one instance); with ``pool="all"`` a point pools every instance, cycle and branch of its
+Gamma, error bars by jackknife over instances. Frictional red, frictionless blue; down-ramps
+filled, up-ramps open. Solid black line: the large-N model, sigma_V^2 = N *
+volume_variance_per_disk against phi_of_theta over the whole allowed range 0 < theta < 1/2 (paper
+eq. 3); dashed grey: the exact finite-N canonical variance against the canonical mean phi (both
+branches of lam_chi), which is what an N-disk column in the Edwards ensemble would show
+(``analysis.model_curves``, ``analysis.ensemble_tests.exact_fluctuation_curve``). The arrow marks
+phi_Smax.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Literal
 
 import matplotlib
 
@@ -27,7 +30,7 @@ from analysis import bowles_ashwin as ba  # noqa: E402
 from analysis.ensemble_tests import exact_fluctuation_curve  # noqa: E402
 from analysis.figures.style import save, width_panels  # noqa: E402
 from analysis.model_curves import large_n_fluctuation_curve  # noqa: E402
-from analysis.steps import fluctuations  # noqa: E402
+from analysis.steps import fluctuations, pooled_fluctuations  # noqa: E402
 
 FRICTION_COLOURS = {True: "red", False: "blue"}
 EXACT_LABEL = "model, exact finite $N$"
@@ -43,15 +46,19 @@ def draw(
     *,
     out: Path,
     exact: bool = True,
+    pool: Literal["cycles", "all"] = "cycles",
 ) -> list[Path]:
     """Draw Fig. 6 from the steps table; write out.png and out.pdf and return their paths.
 
-    ``exact=False`` leaves out the finite-N canonical curve.
+    ``exact=False`` leaves out the finite-N canonical curve. ``pool="cycles"``: a point per
+    instance-mean of cycle-pooled variances and branch, error bars the spread over instances
+    (analysis.steps.fluctuations); ``pool="all"``: a point per Gamma from every instance, cycle
+    and branch pooled, jackknife error bars over instances (analysis.steps.pooled_fluctuations).
     """
     if steps is None or steps.empty:
         raise ValueError("fig6_fluctuations needs a non-empty steps table (--steps)")
     out = Path(out)
-    points = fluctuations(steps)
+    points = fluctuations(steps) if pool == "cycles" else pooled_fluctuations(steps)
     widths = sorted(points["H"].unique())
     with plt.rc_context({"font.size": 11, "legend.fontsize": 8.5}):
         fig, axes = width_panels(widths)
@@ -71,10 +78,11 @@ def draw(
                     ms=4.5,
                     color=colour,
                     mec=colour,
-                    mfc=colour if direction == "down" else "white",
+                    mfc="white" if direction == "up" else colour,
                     capsize=1.5,
                     lw=0.8,
-                    label=f"{'frictional' if frictional else 'frictionless'}, {direction}",
+                    label=f"{'frictional' if frictional else 'frictionless'}"
+                    + ("" if direction == "both" else f", {direction}"),
                 )
             data_hi = float(np.nanmax(at_h["V_var"] + at_h["V_var_std"].fillna(0.0)))
             curve_hi = 0.0

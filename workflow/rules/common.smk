@@ -150,6 +150,8 @@ def figure_options(figure: str) -> str:
         return steady + f" --option H={STUDY['steady']['widths'][0]}"
     if figure == "flat_measure":
         return steady
+    if figure == "fig6_fluctuations":
+        return f"--option pool={STUDY['analysis']['fluctuations_pool']}"
     return ""
 
 

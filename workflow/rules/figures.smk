@@ -69,9 +69,16 @@ rule figures:
 
 
 # The paper's claims measured on the ramp (docs/reproduction.md): tables only, so `make paper`
-# rebuilds it from the stored copy too.
+# rebuilds it from the stored copy too. Fig. 5's claims come from the stored steady states of
+# the study fig5_pours, its setting named for this run's engine and preset (none if absent).
+STEADY_TABLE = "data/studies/fig5_pours.csv"
+STEADY_SETTING = "box2d" if STUDY["engine"] == "box2d" else STUDY["preset"]
+STEADY_INPUT = [STEADY_TABLE] if Path(STEADY_TABLE).is_file() else []
+
+
 rule paper_claims:
     input:
+        STEADY_INPUT,
         steps=TABLES["steps"],
         taps=TABLES["taps"],
     output:
@@ -85,9 +92,14 @@ rule paper_claims:
     params:
         tapcolumn=TAPCOLUMN,
         stem=lambda wc, output: output.md.removesuffix(".md"),
+        steady=(
+            f"--steady {STEADY_TABLE} --setting {STEADY_SETTING}"
+            if STEADY_INPUT
+            else ""
+        ),
     shell:
         "{params.tapcolumn} claims --steps {input.steps} --taps {input.taps}"
-        " --out {params.stem} 2> {log}"
+        " --out {params.stem} {params.steady} 2> {log}"
 
 
 # The config and the per-step table, for the report (tables only: runs from stored tables too).

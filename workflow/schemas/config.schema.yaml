@@ -263,6 +263,11 @@ properties:
         type: string
         enum: [rigid, measured]
         default: rigid
+      fluctuations_pool:
+        description: "How Fig. 6 pools the taps of a Gamma step: `cycles` (default) gives a point per branch, the mean over instances of each instance's cycle-pooled sigma_V^2 with the spread over instances as error bar; `all` gives a point per Gamma from every instance, cycle and branch pooled, with a jackknife error bar over instances (for designs with a few kept taps per step and many instances, config/reproduction.yaml)."
+        type: string
+        enum: [cycles, all]
+        default: cycles
   outputs:
     description: What each engine run keeps.
     type: object
