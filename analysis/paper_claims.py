@@ -23,6 +23,7 @@ from collections.abc import Callable, Iterator
 import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
+from scipy import stats
 
 from analysis import bowles_ashwin as ba
 from analysis.pour_canonical import FRICTIONLESS_MU
@@ -46,6 +47,10 @@ COLLAPSE_DRAWS = 100
 SEED = 20260101
 NARROW = 0.5
 """A tapped phi range is "much narrower" than the model's when it spans at most this share."""
+SIGNIFICANCE = 0.05
+"""A test's p below this rejects its null (the canonical histogram; one sigma_V^2 per phi)."""
+LOW_GAMMA = 3.0
+"""Below this Gamma the paper finds the histograms "far from" canonical; above, a fair fit."""
 PAPER_PEAK_PHI = 0.633
 """The paper's phi of the largest frictionless sigma_V^2 at H = 1.28 (its section 4)."""
 
@@ -293,6 +298,47 @@ def _sigma_vs_model(curve: pd.DataFrame) -> dict[str, object]:
     )
 
 
+def _sigma_same_phi(curve: pd.DataFrame) -> dict[str, object]:
+    """Frictional sigma_V^2 differs between states of the same mean phi (the paper's Fig. 6b, c):
+    the Gamma steps on either side of the lowest phi, paired by phi (disjoint pairs, closest
+    first, |d phi| within two s.e.), their sigma_V^2 differences against the bootstrap s.e.,
+    summed as chi^2 over the pairs; holds at p < 0.05, else undecided (equality is not shown)."""
+    phi, sem = curve.phi.to_numpy(), curve.phi_sem.to_numpy()
+    var, draws = curve.V_var.to_numpy(), curve.attrs["var_draws"]
+    low = int(np.argmin(phi))
+    close = sorted(
+        (abs(phi[i] - phi[j]), i, j)
+        for i in range(low)
+        for j in range(low + 1, len(phi))
+        if abs(phi[i] - phi[j]) <= 2.0 * math.hypot(sem[i], sem[j])
+    )
+    used: set[int] = set()
+    z2 = []
+    for _, i, j in close:
+        spread = float(np.var(draws[:, i] - draws[:, j], ddof=1))
+        if i in used or j in used or not spread > 0.0:
+            continue
+        used |= {i, j}
+        z2.append((var[i] - var[j]) ** 2 / spread)
+    if not z2:
+        return _row(
+            curve,
+            "sigma_same_phi",
+            detail="no two Gamma steps on either side of the lowest phi share a phi",
+        )
+    chi2, pairs = float(sum(z2)), len(z2)
+    p = float(stats.chi2.sf(chi2, pairs))
+    return _row(
+        curve,
+        "sigma_same_phi",
+        value=chi2 / pairs,
+        reference=1.0,
+        verdict="holds" if p < SIGNIFICANCE else "undecided",
+        detail=f"{pairs} pairs of Gamma steps with the same phi on either side of the lowest phi "
+        f"(Gamma {curve.gamma.iloc[low]:g}): chi^2 {chi2:.1f} on {pairs} dof, p = {p:.2g}",
+    )
+
+
 def _friction_extremes(curves: dict[str, pd.DataFrame]) -> Iterator[dict[str, object]]:
     by_width: dict[float, dict[bool, pd.DataFrame]] = {}
     for curve in curves.values():
@@ -365,12 +411,6 @@ def _collapse(curves: dict[str, pd.DataFrame]) -> Iterator[dict[str, object]]:
         )
 
 
-LOW_GAMMA = 3.0
-"""Below this Gamma the paper finds the histograms "far from" canonical; above, a fair fit."""
-CANONICAL_P = 0.05
-"""A G-test p below this rejects the canonical histogram."""
-
-
 def _steady_scene(r: pd.Series) -> dict[str, object]:
     return {"scene": f"H{r.H:g}_N{int(r.N)}_mu{r.mu:g} Gamma={r.gamma:g}", "H": r.H, "mu": r.mu}
 
@@ -392,12 +432,12 @@ def _canonical_fit(r: pd.Series) -> dict[str, object]:
     # the test on one tap per pour: the taps of a pour are correlated, the pours are not
     p = float(r.p_one_per_pour)
     canonical_expected = float(r.gamma) > LOW_GAMMA
-    fits = p >= CANONICAL_P
+    fits = p >= SIGNIFICANCE
     return _row(
         _steady_scene(r),
         "canonical_fit" if canonical_expected else "not_canonical_low_gamma",
         value=p,
-        reference=CANONICAL_P,
+        reference=SIGNIFICANCE,
         verdict=("holds" if fits == canonical_expected else "differs")
         if np.isfinite(p)
         else "undecided",
@@ -450,6 +490,7 @@ SCENE_CLAIMS: tuple[
     (_minimum, lambda a: True),
     (_below_smax, lambda a: True),
     (_sigma_maximum, lambda a: bool(a["frictional"])),
+    (_sigma_same_phi, lambda a: bool(a["frictional"])),
     (_sigma_vs_model, lambda a: not a["frictional"]),
     (_sigma_peak, lambda a: not a["frictional"] and float(a["H"]) < 1.3),
 )
@@ -479,6 +520,7 @@ CLAIM_TEXT = {
     "below_phi_smax": "H = 1.28 frictional phi dips below phi_Smax (lowest phi - phi_Smax)",
     "above_phi_smax": "phi stays above phi_Smax (lowest phi - phi_Smax)",
     "sigma_maximum": "frictional sigma_V^2 has a maximum against phi (peak excess, sigma^4)",
+    "sigma_same_phi": "frictional sigma_V^2 differs at the same phi (chi^2 per pair of Gammas)",
     "sigma_vs_model": "frictionless sigma_V^2 is near the model's curve (ratio)",
     "sigma_peak_phi": "H = 1.28 frictionless sigma_V^2 peaks near phi = 0.633 (phi of the peak)",
     "friction_lowest": "friction gives the lowest phi (frictional - frictionless lowest)",

@@ -33,7 +33,8 @@ def ramp_steps(
     rows = []
     for gamma in GAMMAS:
         for k in range(samples):
-            phi = phi_of_gamma(gamma) + noise * rng.standard_normal()
+            scale = noise(gamma) if callable(noise) else noise
+            phi = phi_of_gamma(gamma) + scale * rng.standard_normal()
             rows.append(
                 {
                     "scene": f"H{H}_N{N}_mu{mu}",
@@ -96,6 +97,19 @@ def test_a_flat_ramp_shows_no_minimum():
     steps = ramp_steps(1.846, 24, 0.5, lambda g: 0.70, noise=1e-3)
     row = claim(claims_table(steps, lattice_taps(1.846, 24, 1e-5, 0)), "phi_minimum")
     assert row.verdict == "undecided"
+
+
+def test_frictional_sigma_at_the_same_phi_is_told_from_noise():
+    """A V-shaped phi(Gamma) about Gamma = 10: the same phi on both sides. Four times the noise
+    on the high-Gamma side (16x sigma_V^2) holds; the same noise on both sides does not."""
+    shape = lambda g: 0.70 + 1e-3 * abs(g - 10.0)  # noqa: E731
+    taps = lattice_taps(1.846, 24, 1e-5, 0)
+    louder = ramp_steps(1.846, 24, 0.5, shape, noise=lambda g: 2e-3 if g > 10 else 5e-4, samples=16)
+    row = claim(claims_table(louder, taps), "sigma_same_phi")
+    assert row.verdict == "holds" and row.value > 3.0
+    same = ramp_steps(1.846, 24, 0.5, shape, noise=5e-4, samples=16)
+    row = claim(claims_table(same, taps), "sigma_same_phi")
+    assert row.verdict == "undecided" and row.value < 2.5
 
 
 def test_frictionless_volumes_off_the_lattice_are_counted():
