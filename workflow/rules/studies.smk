@@ -142,3 +142,31 @@ rule studies:
             for t in tc_summaries.STUDIES
         ],
     localrule: True
+
+
+# Fig. 5 for `make paper`: the study fig5_pours' stored pours (data/studies/) summarised again
+# into the run's figures, with no engine.
+STORED_POURS = "data/studies/fig5_pours_runs.csv"
+
+
+rule fig5_pours_stored:
+    input:
+        runs=STORED_POURS,
+        record="results/studies/fig5_pours/study.json",
+    output:
+        [
+            f"{RESULTS}/figures/fig5_pours/{f}"
+            for f in tc_summaries.OUTPUTS["fig5_pours"]
+        ],
+    log:
+        f"{RESULTS}/logs/figures/fig5_pours.log",
+    localrule: True
+    resources:
+        mem_mb=2000,
+        runtime=30,
+    params:
+        studies=STUDIES_COMMAND,
+        out=lambda wc, output: Path(output[0]).parent,
+    shell:
+        "{params.studies} summarise fig5_pours --record {input.record}"
+        " --runs {input.runs} --out {params.out} 2> {log}"
