@@ -533,6 +533,25 @@ def test_stored_engine_speed_table_is_its_stored_runs_summary():
     assert (table[table.preset == "box2d"].ratio_to_box2d == 1).all()
 
 
+def test_stored_fig5_pours_tables_are_their_stored_runs_summary(tmp_path):
+    """data/studies/fig5_pours*.csv (issue 19's Fig. 5 piece) are the summary of the stored runs
+    to 1e-12 relative, every cell with the pours it was run with (Box2D 200, LIGGGHTS `accurate`
+    at least 80 frictionless) and a lam_chi fit at every frictionless cell."""
+    runs = cache.read_runs(DATA / "fig5_pours_runs.csv")
+    record = spec.study_record(spec.load()["fig5_pours"])
+    summarise.fig5_pours(runs, record, tmp_path)
+    for name in ("fig5_pours.csv", "fig5_pours_histograms.csv"):
+        stored = pd.read_csv(DATA / name)
+        fresh = pd.read_csv(tmp_path / name)
+        pd.testing.assert_frame_equal(fresh, stored, rtol=1e-12)
+    table = pd.read_csv(DATA / "fig5_pours.csv")
+    box2d = table[table.setting == "box2d"]
+    assert len(box2d) == 6 and (box2d.pours == 200).all()
+    soft = table[table.setting == "accurate"]
+    assert len(soft) >= 3 and (soft[soft.mu < 1e-3].pours >= 80).all()
+    assert table[table.mu < 1e-3].lam_chi.notna().all()
+
+
 # --- hard disks against soft contacts (hard_vs_soft), on synthetic pours ---------------------
 
 SOFT_SWEEP = {
