@@ -167,3 +167,29 @@ def test_a_stored_segment_re_run_from_its_stored_restart_gives_the_stored_rows(r
     assert {"gap_code", "steps"} <= set(exact)
     pd.testing.assert_frame_equal(rows[exact], kept[exact], check_exact=True)
     pd.testing.assert_frame_equal(rows[common], kept[common], rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("run", "setting"), [("reproduction", "accurate"), ("reproduction_box2d", "box2d")]
+)
+def test_make_paper_reads_fig5s_steady_states_of_the_runs_own_engine(run, setting):
+    """`make paper [PAPER_RUN=reproduction_box2d]` takes Fig. 5's claims from the setting of
+    data/studies/fig5_pours.csv its run's engine made: LIGGGHTS' preset, or Box2D's (the box2d
+    run's ramps come from stored tables, so only the run's name tells its engine)."""
+    recipe = subprocess.run(
+        ["make", "-n", "paper", f"PAPER_RUN={run}"],
+        cwd=REPO,
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
+    command = recipe[recipe.index(".venv/bin/snakemake") :].strip()
+    plan = subprocess.run(
+        ["bash", "-c", f"{command} --dry-run --printshellcmds --forcerun paper_claims"],
+        cwd=REPO,
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
+    claims = [line for line in plan.splitlines() if "tapcolumn claims" in line]
+    assert claims and f"--setting {setting}" in claims[0], plan[-2000:]
