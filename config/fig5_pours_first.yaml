@@ -1,6 +1,6 @@
 # The first piece of Fig. 5's steady states (issue 19), within one session's two cores: the
 # study fig5_pours of config/studies.yaml with Box2D's 200 pours per cell and LIGGGHTS `accurate`
-# at the frictionless cells only, 80 pours each (the canonical lam_chi is a frictionless fit).
+# at 80 pours per cell (the frictionless cells ran first: the canonical lam_chi is their fit).
 #   snakemake fig5_pours --cores 2 --configfile config.yaml config/fig5_pours_first.yaml
 # A pour's cached row does not depend on the pour plan (tapcolumn.studies.spec fingerprint), so
 # the full study (`snakemake fig5_pours --cores 2`) later reuses every pour run here.
@@ -10,7 +10,7 @@ studies:
       Steady-state V_rigid histograms of independent pours (a fresh pour, 2 transient taps, 5
       kept) per (setting, mu, Gamma) at the paper's Fig. 5 scene; for frictionless pours the
       canonical lam_chi (ML over every kept tap, jackknife s.e. over pours) with its G-test, and
-      the share of taps in the densest state. First piece: LIGGGHTS frictionless only, 80 pours.
+      the share of taps in the densest state. First piece: LIGGGHTS 80 pours per cell.
     taps: 7
     transient: 2
     volume: rigid
@@ -18,7 +18,6 @@ studies:
       accurate:
         engine: liggghts
         preset: accurate
-        only: {mu: [1.0e-5]}
         pours: {count: 80}
       box2d: {engine: box2d}
     cells:
