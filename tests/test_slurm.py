@@ -33,7 +33,9 @@ SLURM_TEST_ARGS = (
     "2",
     "--slurm-keep-successful-logs",
 )
-RUN_TIMEOUT = 300.0  # seconds per snakemake invocation; a hang fails the test
+# seconds per snakemake invocation; a hang fails the test (the unsettled segment's three
+# attempts took just over 300 s on a loaded machine)
+RUN_TIMEOUT = 600.0
 
 SNAKEFILE = """\
 NAMES = ["alpha", "beta"]
@@ -111,10 +113,14 @@ def _workflow_dir(base: Path) -> Path:
 
 @pytest.mark.slurm
 def test_workflow_runs_through_slurm(slurm_cluster: SlurmCluster, tmp_path: Path) -> None:
-    remote = _workflow_dir(tmp_path / "on_slurm")
-    local = _workflow_dir(tmp_path / "local")
+    remote, local, failing = (_workflow_dir(tmp_path / d) for d in ("on_slurm", "local", "failing"))
 
-    res = snakemake_slurm(slurm_cluster, remote)
+    # the three runs at once: a SLURM run mostly waits for its next status check
+    with ThreadPoolExecutor(max_workers=3) as pool:
+        on_slurm = pool.submit(snakemake_slurm, slurm_cluster, remote)
+        reference = pool.submit(snakemake_local, local)
+        failure = pool.submit(snakemake_slurm, slurm_cluster, failing, "out/boom.txt")
+        res, res_local, res_fail = on_slurm.result(), reference.result(), failure.result()
     assert res.returncode == 0, res.stdout[-6000:] + slurm_cluster.log_tails()
 
     # (a) each non-local job was a SLURM job: slurmctld knows it, by rule, as COMPLETED,
@@ -129,25 +135,23 @@ def test_workflow_runs_through_slurm(slurm_cluster: SlurmCluster, tmp_path: Path
     assert {p.stem for p in logs} == {j["JobId"] for j in jobs}
 
     # (b) same outputs as a local run
-    res_local = snakemake_local(local)
     assert res_local.returncode == 0, res_local.stdout[-6000:]
     assert tree(remote / "out") == tree(local / "out")
     assert tree(local / "out")["summary.txt"] == "hello alpha\nhello beta\ndone\n"
 
     # (c) a failing rule: snakemake exits non-zero, names the rule, SLURM saw it fail
-    res_fail = snakemake_slurm(slurm_cluster, remote, "out/boom.txt")
     assert res_fail.returncode != 0, res_fail.stdout[-6000:]
     assert "Error in rule boom" in res_fail.stdout, res_fail.stdout[-6000:]
-    boom = [j for j in slurm_cluster.jobs(workdir=remote) if j.get("Comment") == "rule_boom"]
+    boom = [j for j in slurm_cluster.jobs(workdir=failing) if j.get("Comment") == "rule_boom"]
     # submitted once and resubmitted `retries` times (the profile's), failing each time
     retries = yaml.safe_load((SLURM_PROFILE / "config.yaml").read_text())["retries"]
     assert len(boom) == 1 + retries and {j["JobState"] for j in boom} == {"FAILED"}, boom
     assert all(j["ExitCode"] != "0:0" for j in boom), boom
     assert f"SLURM-job '{boom[0]['JobId']}' failed" in res_fail.stdout, res_fail.stdout[-6000:]
     # the rule really ran (and failed) inside the SLURM job; its log is kept on failure
-    boom_log = remote / ".snakemake" / "slurm_logs" / "rule_boom" / f"{boom[0]['JobId']}.log"
+    boom_log = failing / ".snakemake" / "slurm_logs" / "rule_boom" / f"{boom[0]['JobId']}.log"
     assert "Error in rule boom" in boom_log.read_text()
-    assert not (remote / "out" / "boom.txt").exists()  # incomplete output removed
+    assert not (failing / "out" / "boom.txt").exists()  # incomplete output removed
 
 
 # --- the project workflow (Snakefile + config/smoke.yaml) through SLURM ------------------
