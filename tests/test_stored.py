@@ -177,7 +177,7 @@ def test_make_paper_reads_fig5s_steady_states_of_the_runs_own_engine(run, settin
     data/studies/fig5_pours.csv its run's engine made: LIGGGHTS' preset, or Box2D's (the box2d
     run's ramps come from stored tables, so only the run's name tells its engine)."""
     recipe = subprocess.run(
-        ["make", "-n", "paper", f"PAPER_RUN={run}"],
+        ["make", "--no-print-directory", "-n", "paper", f"PAPER_RUN={run}"],
         cwd=REPO,
         check=True,
         capture_output=True,
