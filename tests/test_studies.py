@@ -536,7 +536,7 @@ def test_stored_engine_speed_table_is_its_stored_runs_summary():
 def test_stored_fig5_pours_tables_are_their_stored_runs_summary(tmp_path):
     """data/studies/fig5_pours*.csv (issue 19's Fig. 5 piece) are the summary of the stored runs
     to 1e-12 relative, every cell with the pours it was run with (Box2D 200, LIGGGHTS `accurate`
-    at least 80 frictionless) and a lam_chi fit at every frictionless cell."""
+    at least 80) and a lam_chi fit at every frictionless cell."""
     runs = cache.read_runs(DATA / "fig5_pours_runs.csv")
     record = spec.study_record(spec.load()["fig5_pours"])
     summarise.fig5_pours(runs, record, tmp_path)
@@ -548,7 +548,7 @@ def test_stored_fig5_pours_tables_are_their_stored_runs_summary(tmp_path):
     box2d = table[table.setting == "box2d"]
     assert len(box2d) == 6 and (box2d.pours == 200).all()
     soft = table[table.setting == "accurate"]
-    assert len(soft) >= 3 and (soft[soft.mu < 1e-3].pours >= 80).all()
+    assert len(soft) == 6 and (soft.pours >= 80).all()
     assert table[table.mu < 1e-3].lam_chi.notna().all()
 
 
