@@ -28,6 +28,7 @@ from scipy import stats
 from analysis import bowles_ashwin as ba
 from analysis.pour_canonical import FRICTIONLESS_MU
 from analysis.scaling import locate_minimum
+from analysis.steps import pooled_moments
 
 CLAIM_COLUMNS = (
     "claim",
@@ -73,13 +74,10 @@ def _pooled(
     var: NDArray[np.float64],
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Tap-weighted phi and the pooled ddof=1 variance of V over the last axis's step rows."""
-    total = n.sum(axis=-1)
-    mean_v = (n * v).sum(axis=-1) / total
-    ss = ((n - 1) * np.nan_to_num(var)).sum(axis=-1) + (n * (v - mean_v[..., None]) ** 2).sum(
-        axis=-1
+    _, phi_mean, _, v_var = pooled_moments(
+        n, phi, v, var, total=lambda x: x.sum(axis=-1, keepdims=True)
     )
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return (n * phi).sum(axis=-1) / total, np.where(total > 1, ss / (total - 1), np.nan)
+    return phi_mean[..., 0], v_var[..., 0]
 
 
 def _curve_draws(scene: pd.DataFrame, rng: np.random.Generator) -> Iterator[tuple[float, ...]]:

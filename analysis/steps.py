@@ -8,7 +8,9 @@ Units: phi dimensionless, V in sigma^2 (2D area), sigma_V^2 in sigma^4, Gamma in
 * ``ramp_curves``: step rows -> mean phi(Gamma) per scene and direction over cycles and instances
   (Fig. 3, 4).
 * ``pool_cycles`` / ``fluctuations``: step rows -> sigma_V^2 per instance pooled over cycles, then
-  mean and spread over instances (Fig. 6).
+  mean and spread over instances (Fig. 6); ``pooled_fluctuations`` pools every instance too.
+* ``pooled_moments``: the one exact pooling of step rows' (n, mean, variance) behind them and the
+  claims' bootstrap (analysis.paper_claims).
 
 Per group: ``n`` taps, ``gamma`` (mean applied Gamma), ``phi_mean``, ``phi_sem`` (std ddof=1 /
 sqrt(n); taps are treated as independent, see ``phi_autocorr1``), ``V_mean``, ``V_var`` (ddof=1),
@@ -20,8 +22,13 @@ constant phi).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import TypeVar
+
 import numpy as np
 import pandas as pd
+
+T = TypeVar("T", pd.Series, np.ndarray)
 
 STEP_KEYS: tuple[str, ...] = (
     "run",
@@ -182,6 +189,45 @@ def ramp_curves(steps: pd.DataFrame, split_directions: bool = True) -> pd.DataFr
     return out[[*keys, "gamma", "phi_mean", "phi_sem", "count"]]
 
 
+def pooled_moments(
+    n: T, phi_mean: T, V_mean: T, V_var: T, total: Callable[[T], T]
+) -> tuple[T, T, T, T]:
+    """Step rows -> their taps pooled exactly within groups: n, phi mean, V mean and V variance
+    (ddof=1, NaN for one tap), each broadcast to every row of its group.
+
+    ``total(x)`` gives each row the sum of ``x`` over the row's group: a groupby transform for
+    tables, ``x.sum(axis=-1, keepdims=True)`` for arrays. The variance is the within-step plus
+    the between-step sum of squares about the pooled mean (exactly 0 for identical taps). A step
+    of one tap has V_var NaN and adds no within-step spread.
+    """
+    taps = total(n)
+    v_mean = total(n * V_mean) / taps
+    squares = total((n - 1) * np.nan_to_num(V_var) + n * (V_mean - v_mean) ** 2)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        v_var = squares / (taps - 1)
+    v_var = (
+        v_var.where(taps > 1) if isinstance(v_var, pd.Series) else np.where(taps > 1, v_var, np.nan)
+    )
+    return taps, total(n * phi_mean) / taps, v_mean, v_var
+
+
+def _pooled_groups(steps: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
+    """One row per group of ``keys`` (sorted): n, phi_mean, V_mean, V_var of its taps pooled."""
+    groups = steps.groupby(keys, sort=False, dropna=False, observed=True)
+    moments = pooled_moments(
+        *(steps[c] for c in ("n", "phi_mean", "V_mean", "V_var")),
+        total=lambda x: x.groupby([steps[k] for k in keys], dropna=False, observed=True).transform(
+            "sum"
+        ),
+    )
+    out = pd.DataFrame(dict(zip(("n", "phi_mean", "V_mean", "V_var"), moments, strict=True)))
+    out[keys] = steps[keys]
+    first = groups.head(1).index
+    out = out.loc[first].set_index(keys).sort_index()
+    out["n"] = out["n"].astype(np.int64)
+    return out
+
+
 def pool_cycles(steps: pd.DataFrame) -> pd.DataFrame:
     """Per instance and Gamma step (CURVE_KEYS + instance): taps of all cycles pooled exactly.
 
@@ -189,27 +235,9 @@ def pool_cycles(steps: pd.DataFrame) -> pd.DataFrame:
     from the steps' n, means and variances), cycles.
     """
     keys = [*_present(CURVE_KEYS, steps), "instance"]
-    df = steps[[*keys, "n", "phi_mean", "V_mean", "V_var"]].copy()
-    df["_wphi"] = df["n"] * df["phi_mean"]
-    df["_wv"] = df["n"] * df["V_mean"]
-    grouped = df.groupby(keys, sort=False, dropna=False, observed=True)
-    pooled_mean = grouped["_wv"].transform("sum") / grouped["n"].transform("sum")
-    # within-cycle plus between-cycle sums of squares of the pooled taps
-    df["_ss"] = ((df["n"] - 1) * df["V_var"]).fillna(0.0) + df["n"] * (
-        df["V_mean"] - pooled_mean
-    ) ** 2
-    g = df.groupby(keys, sort=True, dropna=False, observed=True)
-    n = g["n"].sum()
-    ss = g["_ss"].sum()
-    out = pd.DataFrame(
-        {
-            "n": n.astype(np.int64),
-            "phi_mean": (g["_wphi"].sum() / n).astype(float),
-            "V_mean": (g["_wv"].sum() / n).astype(float),
-            "V_var": (ss / (n - 1)).where(n > 1).astype(float),
-            "cycles": g.size().astype(np.int64),
-        }
-    )
+    out = _pooled_groups(steps, keys)
+    out["cycles"] = steps.groupby(keys, sort=True, dropna=False, observed=True).size()
+    out["cycles"] = out["cycles"].astype(np.int64)
     return out.reset_index()
 
 
@@ -222,32 +250,23 @@ def pooled_fluctuations(steps: pd.DataFrame) -> pd.DataFrame:
     ``fluctuations``, direction ``both``; V_var_std is the jackknife s.e. (NaN for one instance).
     """
     keys = _present(CURVE_KEYS, steps, ("direction",))
-    df = steps[[*keys, "instance", "n", "phi_mean", "V_mean", "V_var"]].copy()
-    # per-tap sums: count, sum of V, sum of V^2 (within-step variance restored), sum of phi
-    df["_s1"] = df["n"] * df["V_mean"]
-    df["_s2"] = (df["n"] - 1) * df["V_var"].fillna(0.0) + df["n"] * df["V_mean"] ** 2
-    df["_sphi"] = df["n"] * df["phi_mean"]
-    sums = ["n", "_s1", "_s2", "_sphi"]
-    inst = df.groupby([*keys, "instance"], sort=True, dropna=False, observed=True)[sums].sum()
-    total = inst.groupby(level=keys, sort=True, dropna=False, observed=True).transform("sum")
-
-    def variance(t: pd.DataFrame) -> pd.Series:
-        n = t["n"].astype(float)
-        return ((t["_s2"] - t["_s1"] ** 2 / n) / (n - 1)).where(n > 1)
-
-    leave_one_out = variance(total - inst)
-    k = inst.groupby(level=keys, sort=True, dropna=False, observed=True).size()
-    spread = leave_one_out.groupby(level=keys, sort=True, dropna=False, observed=True).agg(
-        lambda v: float(((v - v.mean()) ** 2).sum())
-    )
-    whole = inst.groupby(level=keys, sort=True, dropna=False, observed=True)[sums].sum()
+    whole = _pooled_groups(steps, keys)
+    by_instance = steps.groupby([*keys, "instance"], sort=True, dropna=False, observed=True)
+    members = by_instance.size().index.to_frame(index=False)
+    k = members.groupby(keys, sort=True, dropna=False).size().reindex(whole.index)
+    left_out = []
+    for instance, curves in members.groupby("instance"):
+        others = _pooled_groups(steps[steps["instance"] != instance], keys)["V_var"]
+        left_out.append(others.reindex(pd.MultiIndex.from_frame(curves[keys])))
+    jack = pd.concat(left_out).groupby(level=keys, sort=True, dropna=False)
+    spread = jack.agg(lambda v: float(((v - v.mean()) ** 2).sum())).reindex(whole.index)
     out = pd.DataFrame(
         {
-            "phi_mean": whole["_sphi"] / whole["n"],
-            "V_var": variance(whole),
+            "phi_mean": whole["phi_mean"],
+            "V_var": whole["V_var"],
             "V_var_std": np.sqrt((k - 1) / k * spread).where(k > 1),
             "instances": k.astype(np.int64),
-            "n": whole["n"].astype(np.int64),
+            "n": whole["n"],
         }
     ).reset_index()
     if "direction" in steps.columns:

@@ -175,6 +175,44 @@ def test_pooled_fluctuations_pool_every_tap_and_jackknife_over_instances() -> No
     assert out["V_var_std"].iloc[0] == pytest.approx(jackknife, rel=1e-9)
 
 
+def test_pooled_moments_is_one_pooling_for_tables_and_arrays() -> None:
+    """The pooling behind pool_cycles, pooled_fluctuations and the claims' bootstrap: on arrays
+    (groups on the last axis) and on a table (groupby) it gives the raw taps' mean and ddof=1
+    variance (rtol 1e-10), and exactly 0 for a group of identical taps (a locked chain)."""
+    rng = np.random.default_rng(11)
+    taps = [rng.normal(20.0, 0.1, size=m) for m in (1, 3, 5)]
+    n = np.array([float(len(t)) for t in taps])
+    v = np.array([t.mean() for t in taps])
+    var = np.array([np.var(t, ddof=1) if len(t) > 1 else np.nan for t in taps])
+    phi = rng.random(3)
+    locked = (np.full(3, 4.0), np.full(3, 0.7), np.full(3, 23.0 + 1 / 3), np.zeros(3))
+    rows = np.stack([(n, phi, v, var), locked])  # (group, column, step)
+
+    def along_steps(x):
+        return x.sum(axis=-1, keepdims=True)
+
+    arrays = steps.pooled_moments(*(rows[:, c] for c in range(4)), total=along_steps)
+    table = pd.DataFrame(
+        {"g": np.repeat([0, 1], 3)}
+        | {c: rows[:, i].ravel() for i, c in enumerate(("n", "phi", "V", "var"))}
+    )
+    tabled = steps.pooled_moments(
+        *(table[c] for c in ("n", "phi", "V", "var")),
+        total=lambda x: x.groupby(table["g"]).transform("sum"),
+    )
+    every = np.concatenate(taps)
+    for result in (
+        [a[:, 0] for a in arrays],
+        [t.groupby(table["g"]).first().to_numpy() for t in tabled],
+    ):
+        total, phi_mean, v_mean, v_var = result
+        assert total.tolist() == [9.0, 12.0]
+        assert phi_mean[0] == pytest.approx((n * phi).sum() / 9.0, rel=1e-12)
+        assert v_mean[0] == pytest.approx(every.mean(), rel=1e-12)
+        assert v_var[0] == pytest.approx(np.var(every, ddof=1), rel=1e-10)
+        assert v_var[1] == 0.0
+
+
 def test_locate_minimum_recovers_a_noisy_parabola() -> None:
     rng = np.random.default_rng(7)
     gamma = np.array([1.0, 1.5, 2.2, 3.0, 4.1, 5.0, 6.3, 7.5, 9.0, 12.0, 15.0, 20.0])
