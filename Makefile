@@ -50,14 +50,10 @@ figures: venv
 # the same from the Box2D run of the design: make paper PAPER_RUN=reproduction_box2d
 PAPER_RUN ?= reproduction
 PAPER_DATA ?= data/$(PAPER_RUN)
-# the run's engine picks Fig. 5's setting in its claims (the box2d run: the paper's method)
-PAPER_ENGINE ?= $(if $(findstring box2d,$(PAPER_RUN)),box2d,liggghts)
-# Fig. 5 from the stored pours of the study fig5_pours, once they are stored
-PAPER_STEADY = $(if $(wildcard data/studies/fig5_pours_runs.csv),results/$(PAPER_RUN)/figures/fig5_pours/fig5_pours.png)
+# (Fig. 5's claims read the setting of the engine that made the stored copy: its origin.yaml)
 paper: venv
-	$(BIN)/snakemake figures paper_claims $(PAPER_STEADY) --profile workflow/profiles/default \
-	  --cores $(CORES) --configfile config/reproduction.yaml \
-	  --config run=$(PAPER_RUN) engine=$(PAPER_ENGINE) from_tables=$(PAPER_DATA)
+	$(BIN)/snakemake paper --profile workflow/profiles/default --cores $(CORES) \
+	  --configfile config/reproduction.yaml --config run=$(PAPER_RUN) from_tables=$(PAPER_DATA)
 
 # one piece of the reproduction, the scenes of one width (WIDTH=1.28, or a list [1.28,1.48]):
 # its chains, its tables, then its tables merged into data/reproduction (hours at H >= 1.78:

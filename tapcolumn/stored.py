@@ -11,6 +11,10 @@ so storing a piece again is idempotent.
 Beside the tables the copy may keep restarts (`restarts/<scene>/<kind>/i<k>/seg<s>.restart`, a
 segment's final state): re-running segment s + 1 from one with the study's config must give the
 stored rows (tests/test_stored.py).
+
+The copy records what made it (`origin.yaml`: the engine and preset of the run's config), so
+that a rebuild from it (`make paper`) reads the settings of that engine and a piece of another
+engine cannot be merged into it.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ from pathlib import Path
 
 import pandas as pd
 import pyarrow as pa
+import yaml
 
 from analysis.figures import fig1_columns
 from analysis.steps import STEP_KEYS
@@ -31,6 +36,8 @@ from tapcolumn.errors import TapcolumnError
 LIST_COLUMNS = ["heights", "xs"]
 TIMING_ORDER = ["scene", "kind", "instance", "tap"]
 RESTARTS = "restarts"
+ORIGIN = "origin.yaml"
+ORIGIN_KEYS = ("engine", "preset")
 
 
 @dataclass(frozen=True)
@@ -40,6 +47,29 @@ class Stored:
     listed_taps: int
     bytes: int
     engine_hours: float  # engine CPU of every stored tap (timings' cpu_seconds), core-hours
+
+
+def run_origin(run: Path) -> dict[str, str]:
+    """The engine and preset of results/<run>'s config snapshot."""
+    snapshot = layout.run_config(Path(run))
+    if not snapshot.is_file():
+        raise TapcolumnError(f"{snapshot}: no config snapshot (run the workflow's tables first)")
+    config = yaml.safe_load(snapshot.read_text()) or {}
+    missing = [k for k in ORIGIN_KEYS if k not in config]
+    if missing:
+        raise TapcolumnError(f"{snapshot}: no {', '.join(missing)} in the config snapshot")
+    return {k: str(config[k]) for k in ORIGIN_KEYS}
+
+
+def read_origin(dest: Path) -> dict[str, str]:
+    """What made the stored copy `dest` (``ORIGIN_KEYS``), from its origin.yaml."""
+    path = Path(dest) / ORIGIN
+    if not path.is_file():
+        raise TapcolumnError(f"{path}: no such file (store the copy with `tapcolumn store-tables`)")
+    origin = yaml.safe_load(path.read_text()) or {}
+    if sorted(origin) != sorted(ORIGIN_KEYS):
+        raise TapcolumnError(f"{path}: expected the keys {', '.join(ORIGIN_KEYS)}")
+    return {k: str(origin[k]) for k in ORIGIN_KEYS}
 
 
 def _scene_of(dataset: Path, f: Path) -> str:
@@ -79,6 +109,12 @@ def store_tables(
     run_taps = layout.table(run, "taps")
     if not run_taps.is_dir():
         raise TapcolumnError(f"{run_taps}: no taps dataset (run the workflow's tables first)")
+    origin = run_origin(run)
+    if (dest / ORIGIN).exists() and read_origin(dest) != origin:
+        raise TapcolumnError(
+            f"{dest / ORIGIN}: the stored tables are {read_origin(dest)}, {run}'s are {origin}: "
+            "one stored copy per engine and preset"
+        )
     new_parts = _partitions(run_taps)
     scenes = set(new_parts.values())
     old_taps = layout.table(dest, "taps")
@@ -99,6 +135,7 @@ def store_tables(
             merged = _merged_frame(layout.table(dest, name), layout.table(run, name), scenes, order)
             tables.write_table_atomic(merged, layout.table(tmp, name), name)
         listed = _store_figure_lists(taps, run, dest, tmp, scenes)
+        (tmp / ORIGIN).write_text(yaml.safe_dump(origin, sort_keys=False))
         if (dest / RESTARTS).is_dir():
             shutil.copytree(dest / RESTARTS, tmp / RESTARTS)
         for scene, kind, instance, segment in restarts:

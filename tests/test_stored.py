@@ -44,8 +44,13 @@ def _chain(scene: str, H: float, N: int, instance: int, seed: int) -> pd.DataFra
     )
 
 
-def fake_run(root: Path, scenes: dict[str, tuple[float, int]], seed: int) -> Path:
-    """results/<run>'s four tables for 2 chains per scene, as the tables rule lays them out."""
+def fake_run(
+    root: Path, scenes: dict[str, tuple[float, int]], seed: int, engine: str = "liggghts"
+) -> Path:
+    """results/<run>'s four tables for 2 chains per scene, as the tables rule lays them out,
+    and its config snapshot (engine, preset)."""
+    root.mkdir(parents=True, exist_ok=True)
+    layout.run_config(root).write_text(f"engine: {engine}\npreset: accurate\nseed: 1\n")
     frames = [
         _chain(name, H, N, i, seed + 10 * k + i)
         for k, (name, (H, N)) in enumerate(sorted(scenes.items()))
@@ -124,6 +129,20 @@ def test_a_run_without_tables_is_an_error_naming_it_and_leaves_the_copy(tmp_path
     assert not dest.with_name(f".{dest.name}.tmp").exists()
 
 
+def test_the_copy_records_its_engine_and_refuses_a_piece_of_another(tmp_path):
+    dest = tmp_path / "data"
+    stored.store_tables(fake_run(tmp_path / "a", {"H1.846_N24_mu0.5": (1.846, 24)}, 1), dest)
+    assert stored.read_origin(dest) == {"engine": "liggghts", "preset": "accurate"}
+    before = tables.data_digest(layout.table(dest, "taps"))
+    other = fake_run(tmp_path / "b", {"H1.28_N17_mu0.5": (1.28, 17)}, 2, engine="box2d")
+    with pytest.raises(TapcolumnError, match=r"origin.yaml: the stored tables are .*liggghts"):
+        stored.store_tables(other, dest)
+    assert tables.data_digest(layout.table(dest, "taps")) == before
+    layout.run_config(tmp_path / "a").unlink()
+    with pytest.raises(TapcolumnError, match="a/config.yaml: no config snapshot"):
+        stored.store_tables(tmp_path / "a", dest)
+
+
 REPO = Path(__file__).resolve().parent.parent
 REPRODUCTION_DATA = REPO / "data" / "reproduction"
 REPRODUCTION_CONFIG = REPO / "config" / "reproduction.yaml"
@@ -175,7 +194,7 @@ def test_a_stored_segment_re_run_from_its_stored_restart_gives_the_stored_rows(r
 def test_make_paper_reads_fig5s_steady_states_of_the_runs_own_engine(run, setting):
     """`make paper [PAPER_RUN=reproduction_box2d]` takes Fig. 5's claims from the setting of
     data/studies/fig5_pours.csv its run's engine made: LIGGGHTS' preset, or Box2D's (the box2d
-    run's ramps come from stored tables, so only the run's name tells its engine)."""
+    copy records the engine that made it, origin.yaml)."""
     recipe = subprocess.run(
         ["make", "--no-print-directory", "-n", "paper", f"PAPER_RUN={run}"],
         cwd=REPO,

@@ -13,6 +13,7 @@ try:
     from tapcolumn import engines as tc_engines
     from tapcolumn import layout as tc_layout
     from tapcolumn import protocol as tc_protocol
+    from tapcolumn import stored as tc_stored
 except ImportError as exc:
     raise WorkflowError(
         f"this Snakemake's Python ({sys.executable}) cannot import tapcolumn ({exc}): "
@@ -96,6 +97,20 @@ SEGMENT_DIR = str(
 )
 SEGMENT_TAPS = f"{SEGMENT_DIR}/{tc_layout.SEGMENT_TAPS}"
 ENGINE_LOG = tc_engines.spec(STUDY["engine"]).log_name
+# what made the tables the figures and claims read: a stored copy records it (origin.yaml), a
+# run's own tables are this config's
+try:
+    TABLES_ORIGIN = (
+        tc_stored.read_origin(TABLES_DIR)
+        if TABLES_DIR is not None
+        else {k: str(STUDY[k]) for k in tc_stored.ORIGIN_KEYS}
+    )
+except tc_stored.TapcolumnError as exc:
+    raise WorkflowError(str(exc)) from None
+# the study fig5_pours' pours and steady states as stored in the data folder (studies.smk):
+# Fig. 5's claims and figure for `make paper`
+STORED_POURS = "data/studies/fig5_pours_runs.csv"
+STORED_STEADY = "data/studies/fig5_pours.csv"
 SCENES = {s["name"]: s for s in STUDY["scenes"]}
 CHAINS = list(tc_layout.chains(STUDY))
 

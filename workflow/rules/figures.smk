@@ -70,10 +70,12 @@ rule figures:
 
 # The paper's claims measured on the ramp (docs/reproduction.md): tables only, so `make paper`
 # rebuilds it from the stored copy too. Fig. 5's claims come from the stored steady states of
-# the study fig5_pours, its setting named for this run's engine and preset (none if absent).
-STEADY_TABLE = "data/studies/fig5_pours.csv"
-STEADY_SETTING = "box2d" if STUDY["engine"] == "box2d" else STUDY["preset"]
-STEADY_INPUT = [STEADY_TABLE] if Path(STEADY_TABLE).is_file() else []
+# the study fig5_pours, in the setting of the engine and preset that made the ramp's tables
+# (none if not stored).
+STEADY_SETTING = (
+    "box2d" if TABLES_ORIGIN["engine"] == "box2d" else TABLES_ORIGIN["preset"]
+)
+STEADY_INPUT = [STORED_STEADY] if Path(STORED_STEADY).is_file() else []
 
 
 rule paper_claims:
@@ -93,7 +95,7 @@ rule paper_claims:
         tapcolumn=TAPCOLUMN,
         stem=lambda wc, output: output.md.removesuffix(".md"),
         steady=(
-            f"--steady {STEADY_TABLE} --setting {STEADY_SETTING}"
+            f"--steady {STORED_STEADY} --setting {STEADY_SETTING}"
             if STEADY_INPUT
             else ""
         ),

@@ -144,9 +144,8 @@ rule studies:
     localrule: True
 
 
-# Fig. 5 for `make paper`: the study fig5_pours' stored pours (data/studies/) summarised again
+# Fig. 5 for `make paper`: the study fig5_pours' stored pours (STORED_POURS) summarised again
 # into the run's figures, with no engine.
-STORED_POURS = "data/studies/fig5_pours_runs.csv"
 
 
 rule fig5_pours_stored:
@@ -170,3 +169,13 @@ rule fig5_pours_stored:
     shell:
         "{params.studies} summarise fig5_pours --record {input.record}"
         " --runs {input.runs} --out {params.out} 2> {log}"
+
+
+# `make paper`: every figure and the claims from stored tables, with Fig. 5's stored pours
+# when the study fig5_pours is stored.
+rule paper:
+    input:
+        rules.figures.input,
+        rules.paper_claims.output,
+        (rules.fig5_pours_stored.output if Path(STORED_POURS).is_file() else []),
+    localrule: True

@@ -1,0 +1,2 @@
+engine: liggghts
+preset: accurate

@@ -1,0 +1,2 @@
+engine: box2d
+preset: accurate
