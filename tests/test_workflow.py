@@ -297,7 +297,7 @@ def test_figures_from_stored_tables_start_no_engine(smoke_run, tmp_path, layout_
         stub = trap / engine
         stub.write_text(f"#!/bin/sh\ntouch {marker}\nexit 1\n")
         stub.chmod(0o755)
-    targets = ["figures"] + (["paper_claims"] if layout_of == "compact copy" else [])
+    targets = ["paper"] if layout_of == "compact copy" else ["figures"]  # paper: figures, claims
     snakemake(stored, *targets, "--config", from_tables, env=env_with(trap))
     assert not marker.exists()
     for png in (smoke_run / RESULTS / "figures").glob("*.png"):
