@@ -194,7 +194,7 @@ def test_a_stored_segment_re_run_from_its_stored_restart_gives_the_stored_rows(r
 def test_make_paper_reads_fig5s_steady_states_of_the_runs_own_engine(run, setting):
     """`make paper [PAPER_RUN=reproduction_box2d]` takes Fig. 5's claims from the setting of
     data/studies/fig5_pours.csv its run's engine made: LIGGGHTS' preset, or Box2D's (the box2d
-    copy records the engine that made it, origin.yaml)."""
+    copy records the engine that made it, origin.yaml). The claims depend on their code."""
     recipe = subprocess.run(
         ["make", "--no-print-directory", "-n", "paper", f"PAPER_RUN={run}"],
         cwd=REPO,
@@ -212,3 +212,7 @@ def test_make_paper_reads_fig5s_steady_states_of_the_runs_own_engine(run, settin
     ).stdout
     claims = [line for line in plan.splitlines() if "tapcolumn claims" in line]
     assert claims and f"--setting {setting}" in claims[0], plan[-2000:]
+    # and made anew when the code that computes them changes (its files are the rule's input)
+    job = plan[plan.index("rule paper_claims:") :]
+    inputs = job[job.index("input:") : job.index("output:")]
+    assert str(REPO / "analysis" / "paper_claims.py") in inputs, inputs

@@ -9,6 +9,7 @@ from snakemake.exceptions import WorkflowError
 from snakemake.utils import validate
 
 try:
+    import analysis
     from tapcolumn import config as tc_config
     from tapcolumn import engines as tc_engines
     from tapcolumn import layout as tc_layout
@@ -97,6 +98,8 @@ SEGMENT_DIR = str(
 )
 SEGMENT_TAPS = f"{SEGMENT_DIR}/{tc_layout.SEGMENT_TAPS}"
 ENGINE_LOG = tc_engines.spec(STUDY["engine"]).log_name
+# figures and claims are made anew when the analysis code changes (an input: its mtime)
+ANALYSIS_CODE = sorted(str(p) for p in Path(analysis.__file__).parent.rglob("*.py"))
 # what made the tables the figures and claims read: a stored copy records it (origin.yaml), a
 # run's own tables are this config's
 try:
@@ -207,7 +210,9 @@ def figure_inputs(figure: str) -> dict[str, str]:
 
 def figure_table_flags(wildcards, input) -> str:
     return " ".join(
-        f"{FIGURE_FLAGS[k]} {shlex.quote(str(v))}" for k, v in input.items()
+        f"{FIGURE_FLAGS[k]} {shlex.quote(str(v))}"
+        for k, v in input.items()
+        if k in FIGURE_FLAGS
     )
 
 

@@ -36,6 +36,7 @@ for _figure in [f for f in TABLE_FIGURES if f in FIGURES]:
             f"table_figure_{_figure}"
         input:
             **figure_inputs(_figure),
+            code=ANALYSIS_CODE,
         output:
             png=report(
                 f"{RESULTS}/figures/{_figure}.png",
@@ -81,6 +82,7 @@ STEADY_INPUT = [STORED_STEADY] if Path(STORED_STEADY).is_file() else []
 rule paper_claims:
     input:
         STEADY_INPUT,
+        code=ANALYSIS_CODE,
         steps=TABLES["steps"],
         taps=TABLES["taps"],
     output:
