@@ -394,6 +394,20 @@ def _store_tables(args: argparse.Namespace) -> int:
     return 0
 
 
+def _setup_stored_contents(p: argparse.ArgumentParser) -> None:
+    p.add_argument("data", type=Path, nargs="+", help="stored copies, e.g. data/reproduction")
+
+
+@command("stored-contents", _setup_stored_contents)
+def _stored_contents(args: argparse.Namespace) -> int:
+    """Print the stored copies' scenes, instances, taps and engine CPU (a markdown table)."""
+    for dest in args.data:
+        if not layout.table(dest, "timings").is_file():
+            raise TapcolumnError(f"{layout.table(dest, 'timings')}: no stored timings there")
+    sys.stdout.write(stored.contents_markdown(args.data))
+    return 0
+
+
 def _setup_claims(p: argparse.ArgumentParser) -> None:
     p.add_argument("--steps", type=Path, required=True, help="steps.parquet")
     p.add_argument("--taps", type=Path, required=True, help="taps.parquet (dataset or one file)")

@@ -179,3 +179,46 @@ def _store_figure_lists(taps: Path, run: Path, dest: Path, tmp: Path, scenes: se
         writer.write(tuple(map(str, key)), pa.Table.from_pandas(part, preserve_index=False))
     writer.close()
     return len(lists)
+
+
+def contents(dest: Path) -> pd.DataFrame:
+    """Per stored scene of the copy `dest`: its engine and preset, chains (instances), taps and
+    engine CPU (core-hours, the timings' cpu_seconds)."""
+    dest = Path(dest)
+    origin = read_origin(dest)
+    timings = tables.read_table(layout.table(dest, "timings"))
+    per_scene = timings.groupby("scene", sort=True).agg(
+        instances=("instance", "nunique"), taps=("tap", "size"), cpu=("cpu_seconds", "sum")
+    )
+    per_scene["core_hours"] = per_scene.pop("cpu") / 3600.0
+    return per_scene.reset_index().assign(copy=str(dest), **origin)
+
+
+def _thousands(n: int) -> str:
+    return f"{int(n):,}".replace(",", " ")
+
+
+def contents_markdown(dests: Iterable[Path]) -> str:
+    """The stored copies' scenes, taps and engine CPU as a markdown table, a total per copy."""
+    lines = [
+        "| stored copy | engine | scene | instances | taps | engine CPU (core-h) |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for dest in dests:
+        table = contents(dest)
+        engine = (
+            table.engine.iloc[0]
+            if table.engine.iloc[0] == "box2d"
+            else (f"{table.engine.iloc[0]} `{table.preset.iloc[0]}`")
+        )
+        for r in table.itertuples():
+            lines.append(
+                f"| `{dest}` | {engine} | {r.scene} | {r.instances} | {_thousands(r.taps)} | "
+                f"{r.core_hours:.2f} |"
+            )
+        size = sum(f.stat().st_size for f in Path(dest).rglob("*") if f.is_file())
+        lines.append(
+            f"| `{dest}` total, {size / 1e6:.2f} MB | | | | {_thousands(table.taps.sum())} | "
+            f"{table.core_hours.sum():.2f} |"
+        )
+    return "\n".join(lines) + "\n"

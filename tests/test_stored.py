@@ -143,6 +143,21 @@ def test_the_copy_records_its_engine_and_refuses_a_piece_of_another(tmp_path):
         stored.store_tables(tmp_path / "a", dest)
 
 
+def test_contents_counts_each_scenes_chains_taps_and_engine_hours(tmp_path):
+    dest = tmp_path / "data"
+    run = fake_run(
+        tmp_path / "a", {"H1.846_N24_mu0.5": (1.846, 24), "H1.28_N17_mu0.5": (1.28, 17)}, 3
+    )
+    stored.store_tables(run, dest)
+    table = stored.contents(dest)
+    timings = tables.read_table(layout.table(run, "timings"))
+    assert table.scene.tolist() == ["H1.28_N17_mu0.5", "H1.846_N24_mu0.5"]
+    assert table.instances.tolist() == [2, 2] and table.taps.tolist() == [12, 12]
+    cpu = timings.groupby("scene").cpu_seconds.sum().sort_index().to_numpy() / 3600.0
+    np.testing.assert_allclose(table.core_hours, cpu, rtol=1e-12)
+    assert set(table.engine) == {"liggghts"} and set(table.preset) == {"accurate"}
+
+
 REPO = Path(__file__).resolve().parent.parent
 REPRODUCTION_DATA = REPO / "data" / "reproduction"
 REPRODUCTION_CONFIG = REPO / "config" / "reproduction.yaml"
@@ -216,3 +231,16 @@ def test_make_paper_reads_fig5s_steady_states_of_the_runs_own_engine(run, settin
     job = plan[plan.index("rule paper_claims:") :]
     inputs = job[job.index("input:") : job.index("output:")]
     assert str(REPO / "analysis" / "paper_claims.py") in inputs, inputs
+
+
+def test_docs_stored_contents_table_is_the_stored_data():
+    """docs/reproduction.md's table of stored scenes is `tapcolumn stored-contents` of the
+    stored copies as committed (regenerate it after storing a piece)."""
+    copies = [Path("data/reproduction"), Path("data/reproduction_box2d")]
+    with pytest.MonkeyPatch.context() as mp:
+        mp.chdir(REPO)
+        table = stored.contents_markdown(copies)
+    assert table in (REPO / "docs" / "reproduction.md").read_text(), (
+        "regenerate docs/reproduction.md's stored table: "
+        "tapcolumn stored-contents data/reproduction data/reproduction_box2d"
+    )
