@@ -423,16 +423,7 @@ def _setup_claims(p: argparse.ArgumentParser) -> None:
 @command("claims", _setup_claims)
 def _claims(args: argparse.Namespace) -> int:
     """The paper's claims measured on a ramp run's tables (analysis.paper_claims)."""
-    columns = ["scene", "H", "N", "mu", "frictional", "protocol", "V_rigid", "on_model"]
-    taps = tables.read_taps(args.taps, columns, rows={"protocol": "ramp"})
-    table = paper_claims.claims_table(tables.read_table(args.steps), taps)
-    if args.steady is not None:
-        if not args.steady.is_file() or args.setting is None:
-            raise TapcolumnError(
-                f"claims: --steady {args.steady} needs an existing file and --setting"
-            )
-        steady = paper_claims.steady_claims(pd.read_csv(args.steady), args.setting)
-        table = pd.concat([table, steady], ignore_index=True)
+    table = stored.claims_of_tables(args.steps, args.taps, args.steady, args.setting)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     table.to_csv(args.out.with_suffix(".csv"), index=False, float_format="%.10g")
     args.out.with_suffix(".md").write_text(paper_claims.claims_markdown(table))

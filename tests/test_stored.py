@@ -12,6 +12,7 @@ import pandas as pd
 import pyarrow as pa
 import pytest
 
+from analysis import paper_claims
 from analysis.selection import extreme_columns
 from tapcolumn import layout, stored, tables
 from tapcolumn.errors import TapcolumnError
@@ -243,4 +244,34 @@ def test_docs_stored_contents_table_is_the_stored_data():
     assert table in (REPO / "docs" / "reproduction.md").read_text(), (
         "regenerate docs/reproduction.md's stored table: "
         "tapcolumn stored-contents data/reproduction data/reproduction_box2d"
+    )
+
+
+# docs/reproduction.md's claims table: its columns, each the stored copy it measures
+DOCS_CLAIMS_COLUMNS = {
+    "LIGGGHTS accurate": Path("data/reproduction"),
+    "Box2D (paper's method)": Path("data/reproduction_box2d"),
+}
+
+
+def test_docs_claims_table_is_the_stored_copies_claims(tmp_path):
+    """docs/reproduction.md's claims table is what `make paper` measures on the stored copies
+    (their ramps and Fig. 5's stored steady states), side by side: no claim of the docs is a
+    number the stored data no longer gives."""
+    claims = {}
+    with pytest.MonkeyPatch.context() as mp:
+        mp.chdir(REPO)
+        for name, copy in DOCS_CLAIMS_COLUMNS.items():
+            # through the csv as `make paper` writes it and claims-side-by-side reads it
+            csv = tmp_path / f"{copy.name}.csv"
+            stored.stored_claims(copy, Path("data/studies/fig5_pours.csv")).to_csv(
+                csv, index=False, float_format="%.10g"
+            )
+            claims[name] = pd.read_csv(csv)
+    table = paper_claims.side_by_side_markdown(claims)
+    assert table in (REPO / "docs" / "reproduction.md").read_text(), (
+        "regenerate docs/reproduction.md's claims table: make paper; make paper "
+        'PAPER_RUN=reproduction_box2d; tapcolumn claims-side-by-side "LIGGGHTS '
+        'accurate=results/reproduction/claims.csv" "Box2D (paper\'s method)='
+        'results/reproduction_box2d/claims.csv"'
     )
