@@ -57,12 +57,14 @@ paper: venv
 
 # one piece of the reproduction, the scenes of one width (WIDTH=1.28, or a list [1.28,1.48]):
 # its chains, its tables, then its tables merged into data/reproduction (hours at H >= 1.78:
-# docs/reproduction.md); MU=0.5 keeps one friction of that width. Resumable: a stopped piece
+# docs/reproduction.md); MU=0.5 keeps one friction of that width, INSTANCES=0-9 those instances
+# of its scenes (a long scene stored in pieces, one session each). Resumable: a stopped piece
 # re-runs only its unfinished segments
 WIDTH ?= 1.28
 reproduction-piece: venv engine
 	$(BIN)/snakemake tables --profile workflow/profiles/default --cores $(CORES) \
-	  --configfile config/reproduction.yaml --config only_widths=$(WIDTH) $(if $(MU),only_mu=$(MU))
+	  --configfile config/reproduction.yaml --config only_widths=$(WIDTH) $(if $(MU),only_mu=$(MU)) \
+	  $(if $(INSTANCES),only_instances=$(INSTANCES))
 	$(BIN)/tapcolumn store-tables --results results/reproduction --data $(PAPER_DATA)
 
 # everything: engine, workflow and SLURM tests included (CI runs this via .ci/run)

@@ -85,12 +85,15 @@ class Chain:
 
 
 def chains(config: dict[str, Any]) -> Iterator[Chain]:
-    """Every chain of a validated config, in the order of its scenes (each its own instances)."""
+    """Every chain of a validated config, in the order of its scenes (each its own instances, or
+    those of them in `only_instances`)."""
+    kept = config.get("only_instances")
     for sc in config["scenes"]:
         for kind in protocol.chain_kinds(config, sc):
             n = protocol.n_segments(kind, config)
             for instance in range(protocol.instances(config, sc)):
-                yield Chain(sc["name"], kind, instance, n)
+                if kept is None or instance in kept:
+                    yield Chain(sc["name"], kind, instance, n)
 
 
 def segment_tables(config: dict[str, Any], root: Path) -> list[Path]:

@@ -5,8 +5,12 @@ a time; each piece's tables are merged into one stored copy (data/reproduction/)
 `make paper` draws every figure from with no engine. The copy holds, for every scene stored so
 far: the scalar taps (phi, V, gap code, every scalar column of the taps dataset), the steps and
 the timings; and the list columns (settled heights and xs, 2 N floats a tap) only for the taps
-Fig. 1 draws. A piece replaces the stored rows of its own scenes and keeps every other scene's,
-so storing a piece again is idempotent.
+Fig. 1 draws. A piece replaces the stored rows of its own chains (scene, kind, instance) and
+keeps every other chain's, so storing a piece again is idempotent and a scene may be stored in
+pieces of its instances (`--config only_instances=...`, one machine's session each). The copy
+keeps each scene's share of the config (`scenes/<scene>.yaml`): a piece whose scene's share
+differs from the stored one's (or that the copy does not know) replaces that whole scene, so no
+stored scene mixes chains of two configs.
 
 Beside the tables the copy may keep restarts (`restarts/<scene>/<kind>/i<k>/seg<s>.restart`, a
 segment's final state): re-running segment s + 1 from one with the study's config must give the
@@ -26,6 +30,7 @@ from pathlib import Path
 
 import pandas as pd
 import pyarrow as pa
+import pyarrow.parquet as pq
 import yaml
 
 from analysis import paper_claims
@@ -37,6 +42,7 @@ from tapcolumn.errors import TapcolumnError
 LIST_COLUMNS = ["heights", "xs"]
 TIMING_ORDER = ["scene", "kind", "instance", "tap"]
 RESTARTS = "restarts"
+SCENE_SHARES = "scenes"
 ORIGIN = "origin.yaml"
 ORIGIN_KEYS = ("engine", "preset")
 
@@ -115,14 +121,62 @@ def _partitions(dataset: Path) -> dict[Path, str]:
     return {f.relative_to(dataset): _scene_of(dataset, f) for f in tables.table_files(dataset)}
 
 
-def _merged_frame(old: Path, new: Path, scenes: set[str], order: list[str]) -> pd.DataFrame:
-    frames = []
-    if old.exists():
-        kept = tables.read_table(old)
-        frames.append(kept[~kept.scene.isin(scenes)])
+Chains = set[tuple[str, int]]  # (scene, instance): a chain of every kind of that instance
+
+
+def _chains_of(dataset: Path) -> Chains:
+    frame = tables.read_taps(dataset, columns=["scene", "instance"])
+    return set(zip(frame.scene.astype(str), frame.instance.astype(int), strict=True))
+
+
+def _kept(frame: pd.DataFrame, scenes: set[str], chains: Chains) -> pd.DataFrame:
+    """The stored rows a piece keeps: not of a scene it replaces, nor of one of its chains."""
+    keys = zip(frame.scene.astype(str), frame.instance.astype(int), strict=True)
+    mine = [(scene in scenes) or ((scene, instance) in chains) for scene, instance in keys]
+    return frame[~pd.Series(mine, index=frame.index, dtype=bool)]
+
+
+def _merged_frame(
+    old: Path, new: Path, scenes: set[str], chains: Chains, order: list[str]
+) -> pd.DataFrame:
+    frames = [_kept(tables.read_table(old), scenes, chains)] if old.exists() else []
     frames.append(tables.read_table(new))
     merged = pd.concat(frames, ignore_index=True)
     return merged.sort_values(order, kind="stable").reset_index(drop=True)
+
+
+def _merge_chain_files(old: Path, new: Path, out: Path, chains: Chains) -> None:
+    """One partition file of chains (a row group each) from the stored file's chains that are
+    not the piece's and the piece's file, in instance order; the piece's schema."""
+    new_file = pq.ParquetFile(new)
+    schema = new_file.schema_arrow
+    groups: list[tuple[int, pa.Table]] = []
+    for source, is_new in ((pq.ParquetFile(old), False), (new_file, True)):
+        for i in range(source.num_row_groups):
+            group = source.read_row_group(i)
+            scene = str(group.column("scene")[0])
+            instance = int(group.column("instance")[0].as_py())
+            if is_new or (scene, instance) not in chains:
+                try:
+                    groups.append((instance, group.select(schema.names).cast(schema)))
+                except (KeyError, pa.ArrowInvalid) as exc:
+                    raise TapcolumnError(
+                        f"{old}: its chains' columns are not {new}'s ({exc}): store the whole "
+                        "scene again"
+                    ) from None
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with pq.ParquetWriter(out, schema) as writer:
+        for _, group in sorted(groups, key=lambda g: g[0]):
+            writer.write_table(group, row_group_size=max(len(group), 1))
+
+
+def _share_text(root: Path, scene: str, stored_copy: bool) -> str | None:
+    path = (
+        Path(root) / SCENE_SHARES / f"{scene}.yaml"
+        if stored_copy
+        else layout.scene_config(Path(root), scene)
+    )
+    return path.read_text() if path.is_file() else None
 
 
 def restart_path(dest: Path, scene: str, kind: str, instance: int, segment: int) -> Path:
@@ -148,26 +202,42 @@ def store_tables(
             "one stored copy per engine and preset"
         )
     new_parts = _partitions(run_taps)
-    scenes = set(new_parts.values())
+    shares = {s: _share_text(run, s, stored_copy=False) for s in set(new_parts.values())}
+    missing = sorted(s for s, text in shares.items() if text is None)
+    if missing:
+        raise TapcolumnError(
+            f"{layout.scene_config(run, missing[0])}: no such scene config (run the workflow)"
+        )
+    # scenes the piece replaces whole (new to the copy, or stored with another share of the
+    # config); of the others it replaces its own chains only
+    replaced = {s for s, text in shares.items() if _share_text(dest, s, stored_copy=True) != text}
+    chains = _chains_of(run_taps)
     old_taps = layout.table(dest, "taps")
-    old_parts = {p: s for p, s in _partitions(old_taps).items() if s not in scenes}
+    old_parts = {p: s for p, s in _partitions(old_taps).items() if s not in replaced}
     tmp = dest.with_name(f".{dest.name}.tmp")
     if tmp.exists():
         shutil.rmtree(tmp)
     tmp.mkdir(parents=True)
     try:
         taps = layout.table(tmp, "taps")
-        for part, source in [
-            *((p, old_taps) for p in old_parts),
-            *((p, run_taps) for p in new_parts),
-        ]:
+        for part in sorted(set(old_parts) | set(new_parts)):
             (taps / part).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(source / part, taps / part)
+            if part in old_parts and part in new_parts:
+                _merge_chain_files(old_taps / part, run_taps / part, taps / part, chains)
+            else:
+                shutil.copy2((old_taps if part in old_parts else run_taps) / part, taps / part)
         for name, order in (("steps", list(STEP_KEYS)), ("timings", TIMING_ORDER)):
-            merged = _merged_frame(layout.table(dest, name), layout.table(run, name), scenes, order)
+            merged = _merged_frame(
+                layout.table(dest, name), layout.table(run, name), replaced, chains, order
+            )
             tables.write_table_atomic(merged, layout.table(tmp, name), name)
-        listed = _store_figure_lists(taps, run, dest, tmp, scenes)
+        listed = _store_figure_lists(taps, run, dest, tmp, chains)
         (tmp / ORIGIN).write_text(yaml.safe_dump(origin, sort_keys=False))
+        if (dest / SCENE_SHARES).is_dir():
+            shutil.copytree(dest / SCENE_SHARES, tmp / SCENE_SHARES)
+        (tmp / SCENE_SHARES).mkdir(exist_ok=True)
+        for scene, text in shares.items():
+            (tmp / SCENE_SHARES / f"{scene}.yaml").write_text(text)
         if (dest / RESTARTS).is_dir():
             shutil.copytree(dest / RESTARTS, tmp / RESTARTS)
         for scene, kind, instance, segment in restarts:
@@ -193,15 +263,17 @@ def store_tables(
     )
 
 
-def _store_figure_lists(taps: Path, run: Path, dest: Path, tmp: Path, scenes: set[str]) -> int:
+def _store_figure_lists(taps: Path, run: Path, dest: Path, tmp: Path, chains: Chains) -> int:
     """The list columns of Fig. 1's taps (chosen over the merged taps, as the figure chooses),
-    from the run for its scenes and from the old copy for the others."""
+    from the run for its chains and from the old copy for the others."""
     scalar = [c for c in fig1_columns.TAPS_COLUMNS if c not in LIST_COLUMNS]
     chosen = tables.read_taps(
         taps, columns=scalar + tables.SORT_KEYS, reduce=fig1_columns.TAPS_REDUCE
     )
     frames = []
-    for from_run, rows in chosen.groupby(chosen.scene.isin(scenes)):
+    keys = zip(chosen.scene.astype(str), chosen.instance.astype(int), strict=True)
+    from_piece = pd.Series([k in chains for k in keys], index=chosen.index, dtype=bool)
+    for from_run, rows in chosen.groupby(from_piece):
         source = layout.table(run if from_run else dest, "taps_lists")
         frames.append(tables.join_lists(rows, source, LIST_COLUMNS))
     lists = pd.concat(frames, ignore_index=True).drop_duplicates(tables.SORT_KEYS)

@@ -46,16 +46,24 @@ def _chain(scene: str, H: float, N: int, instance: int, seed: int) -> pd.DataFra
 
 
 def fake_run(
-    root: Path, scenes: dict[str, tuple[float, int]], seed: int, engine: str = "liggghts"
+    root: Path,
+    scenes: dict[str, tuple[float, int]],
+    seed: int,
+    engine: str = "liggghts",
+    instances: tuple[int, ...] = (0, 1),
+    share: str = "protocol: {seed: 1}",
 ) -> Path:
-    """results/<run>'s four tables for 2 chains per scene, as the tables rule lays them out,
-    and its config snapshot (engine, preset)."""
+    """results/<run>'s four tables for the given chains of each scene, as the tables rule lays
+    them out, its config snapshot (engine, preset) and each scene's share of the config."""
     root.mkdir(parents=True, exist_ok=True)
     layout.run_config(root).write_text(f"engine: {engine}\npreset: accurate\nseed: 1\n")
+    for name in scenes:
+        layout.scene_config(root, name).parent.mkdir(parents=True, exist_ok=True)
+        layout.scene_config(root, name).write_text(f"scenes: [{{name: {name}}}]\n{share}\n")
     frames = [
         _chain(name, H, N, i, seed + 10 * k + i)
         for k, (name, (H, N)) in enumerate(sorted(scenes.items()))
-        for i in range(2)
+        for i in instances
     ]
     taps = pd.concat(frames, ignore_index=True)
     scalars = tables.DatasetWriter(layout.table(root, "taps"), "taps")
@@ -116,6 +124,52 @@ def test_pieces_merge_scene_by_scene_and_restoring_a_piece_changes_nothing(tmp_p
     assert again == done
     assert tables.data_digest(layout.table(dest, "taps")) != first  # both widths now
     assert tables.read_taps(layout.table(dest, "taps")).equals(merged)
+
+
+def _copy_tables(dest: Path) -> dict[str, pd.DataFrame]:
+    return {
+        "taps": tables.read_taps(layout.table(dest, "taps")),
+        "lists": tables.read_taps(layout.table(dest, "taps_lists")),
+        "steps": tables.read_table(layout.table(dest, "steps")),
+        "timings": tables.read_table(layout.table(dest, "timings")),
+    }
+
+
+def test_a_scene_stored_in_pieces_of_its_instances_is_the_scene_stored_whole(tmp_path):
+    """A long scene runs in pieces of its instances (only_instances, a session each): storing
+    them one after the other gives the copy that storing the whole scene gives, chain for
+    chain; a piece of a scene whose share of the config changed replaces the whole scene."""
+    scene = {"H1.78_N22_mu0.5": (1.78, 22)}
+    other = fake_run(tmp_path / "other", {"H1.28_N17_mu0.5": (1.28, 17)}, seed=7)
+    whole = fake_run(tmp_path / "whole", scene, seed=1, instances=(0, 1, 2, 3))
+    first = fake_run(tmp_path / "first", scene, seed=1, instances=(0, 2))
+    second = fake_run(tmp_path / "second", scene, seed=1, instances=(1, 3))
+    at_once, in_pieces = tmp_path / "at_once", tmp_path / "in_pieces"
+    for dest, pieces in ((at_once, [other, whole]), (in_pieces, [other, second, first, first])):
+        for piece in pieces:
+            done = stored.store_tables(piece, dest)
+    assert done.taps == (2 + 4) * TAPS_PER_CHAIN
+    expected, got = _copy_tables(at_once), _copy_tables(in_pieces)
+    for name in expected:
+        pd.testing.assert_frame_equal(got[name], expected[name], check_exact=True)
+    # every partition file keeps one row group per chain, in instance order
+    part = layout.table(in_pieces, "taps") / "ramp" / "H1.78_N22_mu0.5" / "ramp"
+    groups = [g.instance.unique().tolist() for g in tables.iter_chains(part, ["instance"])]
+    assert groups == [[0], [1], [2], [3]]
+    # another share of the config: the scene's old chains go, the other scene stays
+    changed = fake_run(
+        tmp_path / "changed", scene, seed=5, instances=(1,), share="protocol: {seed: 2}"
+    )
+    stored.store_tables(changed, in_pieces)
+    taps = tables.read_taps(layout.table(in_pieces, "taps"))
+    assert taps[taps.scene == "H1.78_N22_mu0.5"].instance.unique().tolist() == [1]
+    own = tables.read_taps(layout.table(changed, "taps"))
+    pd.testing.assert_frame_equal(
+        taps[taps.scene == "H1.78_N22_mu0.5"].reset_index(drop=True), own, check_exact=True
+    )
+    assert (taps.scene == "H1.28_N17_mu0.5").sum() == 2 * TAPS_PER_CHAIN
+    steps = tables.read_table(layout.table(in_pieces, "steps"))
+    assert sorted(steps[steps.scene == "H1.78_N22_mu0.5"].instance) == [1]
 
 
 def test_a_run_without_tables_is_an_error_naming_it_and_leaves_the_copy(tmp_path):

@@ -196,6 +196,24 @@ def test_a_piece_of_the_reproduction_plans_only_its_widths_segments(tmp_path):
         tmp_path, reproduction, "tables", "--config", "only_widths=1.78", "only_mu=0.5"
     )
     assert len(jobs) == 20 * 16 and all("scene=H1.78_N22_mu0.5," in j for j in jobs), jobs[:3]
+    # a piece of its instances (a session's share of a long scene): those chains only
+    jobs = planned_segments(
+        tmp_path,
+        reproduction,
+        "tables",
+        "--config",
+        "only_widths=1.78",
+        "only_mu=0.5",
+        "only_instances=3-5",
+    )
+    assert len(jobs) == 3 * 16, len(jobs)
+    assert {j.split("instance=")[1].split(",")[0] for j in jobs} == {"3", "4", "5"}, jobs[:3]
+    bad = snakemake(
+        tmp_path, "-n", "--config", "only_instances=99", config=reproduction, check=False
+    )
+    assert "only_instances=[99]: no chain of the config has those instances" in (
+        bad.stdout + bad.stderr
+    )
 
 
 def test_a_configfile_study_is_that_file_plus_the_defaults(tmp_path):

@@ -76,6 +76,26 @@ def keep_scenes(key: str, field: str, default: float) -> None:
 
 keep_scenes("only_widths", "H", -1.0)
 keep_scenes("only_mu", "mu", 0.5)
+
+
+def instance_list(wanted) -> list[int]:
+    """only_instances from the command line: k, a list of k, or a range "a-b" (both kept)."""
+    text = str(wanted).strip()
+    first, dash, last = text.partition("-")
+    try:
+        if isinstance(wanted, list):
+            return [int(v) for v in wanted]
+        if dash:
+            return list(range(int(first), int(last) + 1))
+        return [int(text)]
+    except (TypeError, ValueError):
+        raise WorkflowError(
+            f"only_instances={wanted}: not an instance, a list of them or a range a-b"
+        ) from None
+
+
+if "only_instances" in config:
+    config["only_instances"] = instance_list(config["only_instances"])
 # a --configfile's `studies:` section replaces those studies of config/studies.yaml (studies.smk)
 STUDIES_OVERRIDES = config.pop("studies", {})
 try:
@@ -116,6 +136,10 @@ STORED_POURS = "data/studies/fig5_pours_runs.csv"
 STORED_STEADY = "data/studies/fig5_pours.csv"
 SCENES = {s["name"]: s for s in STUDY["scenes"]}
 CHAINS = list(tc_layout.chains(STUDY))
+if not CHAINS:
+    raise WorkflowError(
+        f"only_instances={config.get('only_instances')}: no chain of the config has those instances"
+    )
 
 
 def scene_snapshot_text(wildcards) -> str:

@@ -12,6 +12,19 @@ properties:
     type: string
     pattern: "^[A-Za-z0-9_.-]+$"
     default: default
+  only_instances:
+    description: >
+      The instances this run makes and tabulates, of every scene (default all of each scene's
+      instances): a piece of a long study, whose chains `tapcolumn store-tables` stores beside
+      the chains stored before (docs/reproduction.md). On the command line
+      `--config only_instances=0-9` or a list. It is in no scene's share of the config, so a
+      piece's chains are the same as the whole study's.
+    type: array
+    items:
+      type: integer
+      minimum: 0
+    minItems: 1
+    uniqueItems: true
   engine:
     description: DEM engine that runs the decks, or box2d, the paper's hard-disk Box2D method run in-process (docs/box2d.md).
     type: string
