@@ -403,8 +403,9 @@ $defs:
           Independent replicas of each of this scene's chains (ramp and steady); overrides
           protocol.instances for this scene. Instance k has the same seed whatever the count
           (protocol.chain_seed of seed, scene, k and kind), so it is the same chain in a study of
-          2 or of 25 instances. The count is part of the scene's share of the config, so changing
-          it re-runs that scene's segments (to the same taps) and no other scene's.
+          2 or of 25 instances. The count is not part of the scene's share of the config
+          (tapcolumn.config.scene_share), so changing it re-runs no finished segment: more
+          instances add chains, fewer leave the others' segments on disk.
         type: integer
         minimum: 1
       gamma_jitter:
