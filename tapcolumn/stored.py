@@ -129,11 +129,15 @@ def _chains_of(dataset: Path) -> Chains:
     return set(zip(frame.scene.astype(str), frame.instance.astype(int), strict=True))
 
 
+def _of_chains(frame: pd.DataFrame, chains: Chains) -> pd.Series:
+    """Which rows of a table (scene and instance columns) belong to one of `chains`."""
+    keys = zip(frame.scene.astype(str), frame.instance.astype(int), strict=True)
+    return pd.Series([k in chains for k in keys], index=frame.index, dtype=bool)
+
+
 def _kept(frame: pd.DataFrame, scenes: set[str], chains: Chains) -> pd.DataFrame:
     """The stored rows a piece keeps: not of a scene it replaces, nor of one of its chains."""
-    keys = zip(frame.scene.astype(str), frame.instance.astype(int), strict=True)
-    mine = [(scene in scenes) or ((scene, instance) in chains) for scene, instance in keys]
-    return frame[~pd.Series(mine, index=frame.index, dtype=bool)]
+    return frame[~(frame.scene.isin(scenes) | _of_chains(frame, chains))]
 
 
 def _merged_frame(
@@ -170,12 +174,11 @@ def _merge_chain_files(old: Path, new: Path, out: Path, chains: Chains) -> None:
             writer.write_table(group, row_group_size=max(len(group), 1))
 
 
-def _share_text(root: Path, scene: str, stored_copy: bool) -> str | None:
-    path = (
-        Path(root) / SCENE_SHARES / f"{scene}.yaml"
-        if stored_copy
-        else layout.scene_config(Path(root), scene)
-    )
+def _stored_share(dest: Path, scene: str) -> Path:
+    return Path(dest) / SCENE_SHARES / f"{scene}.yaml"
+
+
+def _text(path: Path) -> str | None:
     return path.read_text() if path.is_file() else None
 
 
@@ -202,7 +205,7 @@ def store_tables(
             "one stored copy per engine and preset"
         )
     new_parts = _partitions(run_taps)
-    shares = {s: _share_text(run, s, stored_copy=False) for s in set(new_parts.values())}
+    shares = {s: _text(layout.scene_config(run, s)) for s in set(new_parts.values())}
     missing = sorted(s for s, text in shares.items() if text is None)
     if missing:
         raise TapcolumnError(
@@ -210,7 +213,7 @@ def store_tables(
         )
     # scenes the piece replaces whole (new to the copy, or stored with another share of the
     # config); of the others it replaces its own chains only
-    replaced = {s for s, text in shares.items() if _share_text(dest, s, stored_copy=True) != text}
+    replaced = {s for s, text in shares.items() if _text(_stored_share(dest, s)) != text}
     chains = _chains_of(run_taps)
     old_taps = layout.table(dest, "taps")
     old_parts = {p: s for p, s in _partitions(old_taps).items() if s not in replaced}
@@ -237,7 +240,7 @@ def store_tables(
             shutil.copytree(dest / SCENE_SHARES, tmp / SCENE_SHARES)
         (tmp / SCENE_SHARES).mkdir(exist_ok=True)
         for scene, text in shares.items():
-            (tmp / SCENE_SHARES / f"{scene}.yaml").write_text(text)
+            _stored_share(tmp, scene).write_text(text)
         if (dest / RESTARTS).is_dir():
             shutil.copytree(dest / RESTARTS, tmp / RESTARTS)
         for scene, kind, instance, segment in restarts:
@@ -271,9 +274,7 @@ def _store_figure_lists(taps: Path, run: Path, dest: Path, tmp: Path, chains: Ch
         taps, columns=scalar + tables.SORT_KEYS, reduce=fig1_columns.TAPS_REDUCE
     )
     frames = []
-    keys = zip(chosen.scene.astype(str), chosen.instance.astype(int), strict=True)
-    from_piece = pd.Series([k in chains for k in keys], index=chosen.index, dtype=bool)
-    for from_run, rows in chosen.groupby(from_piece):
+    for from_run, rows in chosen.groupby(_of_chains(chosen, chains)):
         source = layout.table(run if from_run else dest, "taps_lists")
         frames.append(tables.join_lists(rows, source, LIST_COLUMNS))
     lists = pd.concat(frames, ignore_index=True).drop_duplicates(tables.SORT_KEYS)
