@@ -21,8 +21,8 @@ import pandas as pd
 
 from analysis import bowles_ashwin, paper_claims
 from analysis.figures import draw_figure, figure_reads
+from tapcolumn import claims, engines, layout, progress, render, scene, stored, tables
 from tapcolumn import config as cfg
-from tapcolumn import engines, layout, progress, render, scene, stored, tables
 from tapcolumn.chain import segment
 from tapcolumn.errors import TapcolumnError
 from tapcolumn.segment import MOVIE_FILE, TAPS_FILE, run_segment
@@ -423,7 +423,7 @@ def _setup_claims(p: argparse.ArgumentParser) -> None:
 @command("claims", _setup_claims)
 def _claims(args: argparse.Namespace) -> int:
     """The paper's claims measured on a ramp run's tables (analysis.paper_claims)."""
-    table = stored.claims_of_tables(args.steps, args.taps, args.steady, args.setting)
+    table = claims.claims_of_tables(args.steps, args.taps, args.steady, args.setting)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     table.to_csv(args.out.with_suffix(".csv"), index=False, float_format="%.10g")
     args.out.with_suffix(".md").write_text(paper_claims.claims_markdown(table))

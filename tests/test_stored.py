@@ -15,6 +15,7 @@ import pytest
 from analysis import paper_claims
 from analysis.selection import extreme_columns
 from tapcolumn import layout, stored, tables
+from tapcolumn.claims import stored_claims
 from tapcolumn.errors import TapcolumnError
 
 TAPS_PER_CHAIN = 6
@@ -318,7 +319,7 @@ def test_docs_claims_table_is_the_stored_copies_claims(tmp_path):
         for name, copy in DOCS_CLAIMS_COLUMNS.items():
             # through the csv as `make paper` writes it and claims-side-by-side reads it
             csv = tmp_path / f"{copy.name}.csv"
-            stored.stored_claims(copy, Path("data/studies/fig5_pours.csv")).to_csv(
+            stored_claims(copy, Path("data/studies/fig5_pours.csv")).to_csv(
                 csv, index=False, float_format="%.10g"
             )
             claims[name] = pd.read_csv(csv)

@@ -10,6 +10,7 @@ from snakemake.utils import validate
 
 try:
     import analysis
+    from tapcolumn import claims as tc_claims
     from tapcolumn import config as tc_config
     from tapcolumn import engines as tc_engines
     from tapcolumn import layout as tc_layout

@@ -73,7 +73,7 @@ rule figures:
 # rebuilds it from the stored copy too. Fig. 5's claims come from the stored steady states of
 # the study fig5_pours, in the setting of the engine and preset that made the ramp's tables
 # (none if not stored).
-STEADY_SETTING = tc_stored.steady_setting(TABLES_ORIGIN)
+STEADY_SETTING = tc_claims.steady_setting(TABLES_ORIGIN)
 STEADY_INPUT = [STORED_STEADY] if Path(STORED_STEADY).is_file() else []
 
 
