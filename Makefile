@@ -10,7 +10,7 @@ STAMP := $(VENV)/.installed
 # rules call `tapcolumn` and `snakemake` from the venv
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: run test test-quick figures paper reproduction-piece lint format bench engine venv clean-results report
+.PHONY: run test test-quick figures paper docs-tables reproduction-piece lint format bench engine venv clean-results report
 
 $(STAMP): requirements.txt pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV) || { rm -rf $(VENV); \
@@ -54,6 +54,11 @@ PAPER_DATA ?= data/$(PAPER_RUN)
 paper: venv
 	$(BIN)/snakemake paper --profile workflow/profiles/default --cores $(CORES) \
 	  --configfile config/reproduction.yaml --config run=$(PAPER_RUN) from_tables=$(PAPER_DATA)
+
+# docs/reproduction.md's stored-scenes and claims tables from the stored copies (after storing
+# a piece; tests/test_stored.py fails while the page shows other numbers)
+docs-tables: venv
+	$(BIN)/tapcolumn docs-tables
 
 # one piece of the reproduction, the scenes of one width (WIDTH=1.28, or a list [1.28,1.48]):
 # its chains, its tables, then its tables merged into data/reproduction (hours at H >= 1.78:

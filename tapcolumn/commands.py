@@ -21,7 +21,17 @@ import pandas as pd
 
 from analysis import bowles_ashwin, paper_claims
 from analysis.figures import draw_figure, figure_reads
-from tapcolumn import claims, engines, layout, progress, render, scene, stored, tables
+from tapcolumn import (
+    claims,
+    engines,
+    layout,
+    progress,
+    render,
+    reproduction_doc,
+    scene,
+    stored,
+    tables,
+)
 from tapcolumn import config as cfg
 from tapcolumn.chain import segment
 from tapcolumn.errors import TapcolumnError
@@ -405,6 +415,32 @@ def _stored_contents(args: argparse.Namespace) -> int:
         if not layout.table(dest, "timings").is_file():
             raise TapcolumnError(f"{layout.table(dest, 'timings')}: no stored timings there")
     sys.stdout.write(stored.contents_markdown(args.data))
+    return 0
+
+
+def _setup_docs_tables(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--doc", type=Path, default=reproduction_doc.DOC, help="the page to write")
+    p.add_argument(
+        "--check", action="store_true", help="only check the page shows the stored data's tables"
+    )
+
+
+@command("docs-tables", _setup_docs_tables)
+def _docs_tables(args: argparse.Namespace) -> int:
+    """Write docs/reproduction.md's stored-scenes and claims tables from the stored copies."""
+    if not args.doc.is_file():
+        raise TapcolumnError(f"{args.doc}: no such page")
+    text = args.doc.read_text()
+    tables = reproduction_doc.generated_tables()
+    if args.check:
+        stale = reproduction_doc.stale_tables(text, tables)
+        if stale:
+            raise TapcolumnError(
+                f"{args.doc}: stale tables ({'; '.join(stale)}): run `make docs-tables`"
+            )
+        return 0
+    args.doc.write_text(reproduction_doc.replace_tables(text, tables, args.doc))
+    print(args.doc)
     return 0
 
 

@@ -12,10 +12,8 @@ import pandas as pd
 import pyarrow as pa
 import pytest
 
-from analysis import paper_claims
 from analysis.selection import extreme_columns
-from tapcolumn import layout, stored, tables
-from tapcolumn.claims import stored_claims
+from tapcolumn import layout, reproduction_doc, stored, tables
 from tapcolumn.errors import TapcolumnError
 
 TAPS_PER_CHAIN = 6
@@ -289,44 +287,46 @@ def test_make_paper_reads_fig5s_steady_states_of_the_runs_own_engine(run, settin
     assert str(REPO / "analysis" / "paper_claims.py") in inputs, inputs
 
 
-def test_docs_stored_contents_table_is_the_stored_data():
-    """docs/reproduction.md's table of stored scenes is `tapcolumn stored-contents` of the
-    stored copies as committed (regenerate it after storing a piece)."""
-    copies = [Path("data/reproduction"), Path("data/reproduction_box2d")]
+def test_docs_tables_are_the_stored_copies_tables():
+    """docs/reproduction.md's stored-scenes table is `tapcolumn stored-contents` of the stored
+    copies as committed, and its claims table what `make paper` measures on them (their ramps
+    and Fig. 5's stored steady states), side by side: no number of either is one the stored
+    data no longer gives."""
     with pytest.MonkeyPatch.context() as mp:
         mp.chdir(REPO)
-        table = stored.contents_markdown(copies)
-    assert table in (REPO / "docs" / "reproduction.md").read_text(), (
-        "regenerate docs/reproduction.md's stored table: "
-        "tapcolumn stored-contents data/reproduction data/reproduction_box2d"
-    )
+        contents, claims_table = reproduction_doc.generated_tables()
+        page = reproduction_doc.DOC.read_text()
+    assert contents.startswith("| stored copy | engine | scene |")
+    assert claims_table.startswith("| claim | scene | LIGGGHTS accurate | Box2D")
+    assert contents in page, "stale stored table in docs/reproduction.md: run make docs-tables"
+    assert claims_table in page, "stale claims table in docs/reproduction.md: run make docs-tables"
 
 
-# docs/reproduction.md's claims table: its columns, each the stored copy it measures
-DOCS_CLAIMS_COLUMNS = {
-    "LIGGGHTS accurate": Path("data/reproduction"),
-    "Box2D (paper's method)": Path("data/reproduction_box2d"),
-}
-
-
-def test_docs_claims_table_is_the_stored_copies_claims(tmp_path):
-    """docs/reproduction.md's claims table is what `make paper` measures on the stored copies
-    (their ramps and Fig. 5's stored steady states), side by side: no claim of the docs is a
-    number the stored data no longer gives."""
-    claims = {}
+def test_docs_tables_replaces_each_table_and_nothing_else(tmp_path):
+    """`tapcolumn docs-tables` rewrites each generated table (found by its first line) in place,
+    leaves the prose around it as it was, and names the page when a table is missing."""
+    old_a = "| a | b |\n| --- | --- |\n| 1 | 2 |\n"
+    old_b = "| c |\n| --- |\n| 3 |\n| 4 |\n"
+    page = f"# t\n\nprose\n\n{old_a}\nmiddle\n\n{old_b}\nend\n"
+    new_a = "| a | b |\n| --- | --- |\n| 5 | 6 |\n| 7 | 8 |\n"
+    new_b = "| c |\n| --- |\n| 9 |\n"
+    text = reproduction_doc.replace_tables(page, [new_a, new_b])
+    assert text == f"# t\n\nprose\n\n{new_a}\nmiddle\n\n{new_b}\nend\n"
+    assert reproduction_doc.stale_tables(text, [new_a, new_b]) == []
+    assert reproduction_doc.stale_tables(page, [new_a, old_b]) == ["| a | b |"]
+    with pytest.raises(TapcolumnError, match=r"page\.md: no table starting with '\| x \|'"):
+        reproduction_doc.replace_tables(page, ["| x |\n| --- |\n"], Path("page.md"))
+    # the command on a page: rewritten, then --check passes; a changed cell fails --check
+    doc = tmp_path / "page.md"
     with pytest.MonkeyPatch.context() as mp:
         mp.chdir(REPO)
-        for name, copy in DOCS_CLAIMS_COLUMNS.items():
-            # through the csv as `make paper` writes it and claims-side-by-side reads it
-            csv = tmp_path / f"{copy.name}.csv"
-            stored_claims(copy, Path("data/studies/fig5_pours.csv")).to_csv(
-                csv, index=False, float_format="%.10g"
-            )
-            claims[name] = pd.read_csv(csv)
-    table = paper_claims.side_by_side_markdown(claims)
-    assert table in (REPO / "docs" / "reproduction.md").read_text(), (
-        "regenerate docs/reproduction.md's claims table: make paper; make paper "
-        'PAPER_RUN=reproduction_box2d; tapcolumn claims-side-by-side "LIGGGHTS '
-        'accurate=results/reproduction/claims.csv" "Box2D (paper\'s method)='
-        'results/reproduction_box2d/claims.csv"'
-    )
+        tables = reproduction_doc.generated_tables()
+    # the claims table's last cell changed: its first line (how it is found) stays
+    stale = "\n".join([tables[0], tables[1][:-1] + " 0\n"])
+    doc.write_text(f"# r\n\n{stale}\nafter\n")
+    run = [sys.executable, "-m", "tapcolumn", "docs-tables", "--doc", str(doc)]
+    fail = subprocess.run([*run, "--check"], cwd=REPO, capture_output=True, text=True)
+    assert fail.returncode != 0 and "stale tables" in fail.stderr, fail.stderr
+    subprocess.run(run, cwd=REPO, check=True, capture_output=True)
+    assert doc.read_text() == "# r\n\n" + "\n".join(tables) + "\nafter\n"
+    subprocess.run([*run, "--check"], cwd=REPO, check=True, capture_output=True)
