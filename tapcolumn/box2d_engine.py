@@ -54,7 +54,9 @@ paper's "Simulation" section, and what is a choice of this engine:
 * Rest criterion: the soft decks' settle loop in time units: the largest translational disk KE
   below settle_ke_abs at a check every round(settle_check_steps dt_soft / dt) steps, within
   settle_budget; frictional columns past sleep_after that stayed below sleep_ke for sleep_time
-  are put to rest (every velocity and spin zeroed) exactly as the soft decks do. Box2D's own
+  are put to rest (every velocity and spin zeroed) exactly as the soft decks do. A settle that
+  reaches its budget rebuilds its world once from the disks' state (Column.rebuild_world: no
+  contact impulse carried over) and has a second budget; it fails only after that. Box2D's own
   sleeping is `Box2DSettings.sleeping`, off by default: with it, a body slower than 0.01 for
   0.5 time units freezes whatever the criterion says, and the column's rest then depends on
   Box2D's tolerances rather than on the scene's settle_ke (that is an ablation, not the default).
@@ -235,10 +237,14 @@ class Column:
     """One Box2D world holding the channel and the disks of a `ColumnState`."""
 
     def __init__(self, params: DeckPhysics, settings: Box2DSettings, state: ColumnState) -> None:
-        import Box2D as b2
-
         self.params, self.settings, self.step = params, settings, state.step
         self.movie: tuple[int, Any] | None = None  # (every so many steps, open movie file)
+        self._build_world(state)
+
+    def _build_world(self, state: ColumnState) -> None:
+        import Box2D as b2
+
+        params, settings = self.params, self.settings
         # Box2D's units (module docstring): length a x, time b t; all 1.0 with the defaults
         a, b = settings.length_scale, settings.time_scale
         self.length, self.speed, self.rate = a, a / b, 1.0 / b
@@ -300,6 +306,20 @@ class Column:
             self.step,
         )
 
+    def rebuild_world(self) -> None:
+        """The world built afresh from the disks' state, as a tap starts: the same positions,
+        angles, velocities and spins (float32, as Box2D holds them), no contact impulses.
+
+        A settle that reaches its budget does this once: a pair of frictional disks wedged
+        across the channel can keep a normal impulse of ~1000 times its weight from step to step
+        (warm starting), whose friction drives it up and down the walls for ever; built afresh,
+        it falls onto the column and comes to rest (benchmarks/box2d_wedged_pair.py). A settle
+        within its budget never rebuilds, so it gives what it gave before.
+        """
+        on = self.world.gravity[1] != 0.0
+        self._build_world(self.state())
+        self.gravity(on)
+
     def gravity(self, on: bool) -> None:
         g = self.params.gravity * self.speed * self.rate  # a / b^2
         self.world.gravity = (0.0, -g if on else 0.0)
@@ -352,10 +372,12 @@ class Column:
                 raise EngineError(f"{context}: {label}: non-finite disk velocity")
             if ke < p.settle_ke_abs:
                 break
-            if checks >= p.settle_max_checks:
+            if checks == p.settle_max_checks:
+                self.rebuild_world()  # once, with a second budget
+            if checks >= 2 * p.settle_max_checks:
                 raise EngineError(
-                    f"{context}: {label}: not settled after {p.settle_budget} time units "
-                    f"(max disk KE {ke:.6g})"
+                    f"{context}: {label}: not settled after {2 * p.settle_budget} time units, "
+                    f"its world rebuilt after {p.settle_budget} (max disk KE {ke:.6g})"
                 )
             if sleeping:
                 calm = calm + 1 if ke < p.sleep_ke_abs else 0

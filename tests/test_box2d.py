@@ -318,3 +318,23 @@ def test_box2d_section_is_validated_and_in_the_scene_share() -> None:
     assert b2e.box2d_settings(CONFIG["box2d"]) == b2e.Box2DSettings()
     with pytest.raises(EngineError, match="box2d.body_order"):
         b2e.box2d_settings({"body_order": "shuffled-x"})
+
+
+@pytest.mark.engine
+def test_a_stalled_settle_rebuilds_its_world_once_and_comes_to_rest(tmp_path: Path) -> None:
+    """config/reproduction.yaml's Box2D ramp at H = 1.78, mu = 0.5, instance 5: after its first
+    tap (Gamma = 20) a pair wedged across the channel rolls up and down the walls through the
+    whole settle budget, driven by the contact impulses warm starting carries over
+    (benchmarks/box2d_wedged_pair.py). At the budget the settle rebuilds its world from the
+    disks' state; the pair falls onto the column and the tap ends at rest in the second budget,
+    with no disk more than a diameter above the one below it (no floating pair)."""
+    from tapcolumn.chain import segment
+
+    physics = segment(REPO / "config" / "reproduction.yaml", "H1.78_N22_mu0.5", "ramp", 5, 0)
+    box = b2e.box2d_physics(physics.physics)
+    (row,) = run_segment(physics.physics, [20.0], tmp_path, engine="box2d").itertuples()
+    assert physics.physics.settle_budget < row.settle_time < 2 * physics.physics.settle_budget
+    assert row.ke_max < box.settle_ke_abs
+    heights = np.sort(np.asarray(row.heights))
+    assert np.diff(heights).max() <= 1.0 + GAP_TOLERANCE
+    assert row.order_ok
