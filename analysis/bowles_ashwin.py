@@ -63,10 +63,11 @@ from functools import lru_cache
 import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import brentq
-from scipy.special import logsumexp, xlogy
 
 from analysis.geometry import check_width, zigzag_gap
+
+# scipy is imported in the functions that use it: every engine job imports this module (through
+# tapcolumn.config, for THETA_SMAX) and would spend half a second loading it for nothing
 
 THETA_SMAX: float = 0.5 - math.sqrt(5.0) / 10.0
 """Fraction of stacked gaps where S/(lambda N) is maximal (root of 5 theta^2 - 5 theta + 1)."""
@@ -114,6 +115,8 @@ def theta_of_phi(phi: ArrayLike, H: float) -> FloatOrArray:
 
 def entropy_per_disk(theta: ArrayLike) -> FloatOrArray:
     """S/(lambda N) (dimensionless), paper eq. 1; 0 at theta = 0 and 1/2, NaN outside [0, 1/2]."""
+    from scipy.special import xlogy
+
     t = np.asarray(theta, dtype=float)
     # xlogy makes 0 ln 0 = 0 at the end points, where the count is a single state
     s = xlogy(1.0 - t, 1.0 - t) - xlogy(1.0 - 2.0 * t, 1.0 - 2.0 * t) - xlogy(t, t)
@@ -153,6 +156,8 @@ def volume_variance_per_disk(theta: ArrayLike, H: float) -> FloatOrArray:
 
 @lru_cache(maxsize=1)
 def _theta_sigma_max() -> float:
+    from scipy.optimize import brentq
+
     # sigma_V^2/N = H^2 (1-z)^2 / g(theta): the maximum is the root of g'(theta), free of H
     def g_slope(t: float) -> float:
         return 8.0 / (1.0 - 2.0 * t) ** 2 - 1.0 / (1.0 - t) ** 2 - 1.0 / t**2
@@ -245,6 +250,8 @@ def allowed_states(N: int, H: float) -> pd.DataFrame:
 def _log_pmf(log_omega: NDArray[np.float64], m: NDArray[np.int64], t: float) -> NDArray[np.float64]:
     # ln p_M for weights Omega_M exp(-t M), t = stack_cost / lambda*chi; the M-independent part
     # of V_M cancels in the normalisation, and log-sum-exp keeps huge Omega and |t| finite
+    from scipy.special import logsumexp
+
     log_w = log_omega - t * m
     return log_w - logsumexp(log_w)
 
@@ -283,6 +290,8 @@ def fit_lambda_chi(volumes: ArrayLike, N: int, H: float) -> tuple[float, float]:
     the MLE is beta = +inf (-inf): returns (0.0, nan) ((-0.0, nan)).  With a single stable state
     (N < 4) lam_chi is unidentifiable: (nan, nan).
     """
+    from scipy.optimize import brentq
+
     v = np.asarray(volumes, dtype=float).ravel()
     if v.size == 0:
         raise ValueError("fit_lambda_chi needs at least one volume")

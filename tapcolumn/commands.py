@@ -3,7 +3,9 @@
 `COMMANDS` maps a name to (setup, handler); tapcolumn.cli builds the parser from it, and each
 handler's docstring is its help line. Handlers only parse arguments and call the modules that
 do the work; every failure a user can cause raises TapcolumnError (or an analysis error) with
-one line naming the field or file.
+one line naming the field or file. What only some commands need (figures, claims, stored
+copies: matplotlib, scipy.stats) is imported in their handlers, so an engine job (`tapcolumn
+segment`, one per segment) starts without it.
 """
 
 from __future__ import annotations
@@ -19,20 +21,9 @@ from typing import Any
 
 import pandas as pd
 
-from analysis import bowles_ashwin, paper_claims
-from analysis.figures import draw_figure, figure_reads
-from tapcolumn import (
-    claims,
-    engines,
-    layout,
-    progress,
-    render,
-    reproduction_doc,
-    scene,
-    stored,
-    tables,
-)
+from analysis import bowles_ashwin
 from tapcolumn import config as cfg
+from tapcolumn import engines, layout, progress, render, scene, tables
 from tapcolumn.chain import segment
 from tapcolumn.errors import TapcolumnError
 from tapcolumn.segment import MOVIE_FILE, TAPS_FILE, run_segment
@@ -109,6 +100,7 @@ def _setup_figure(p: argparse.ArgumentParser) -> None:
 @command("figure", _setup_figure)
 def _figure(args: argparse.Namespace) -> int:
     """Draw one figure of analysis.figures from the stored tables (no engine runs)."""
+    from analysis.figures import draw_figure, figure_reads
 
     options: dict[str, str] = {}
     for option in args.option:
@@ -120,20 +112,20 @@ def _figure(args: argparse.Namespace) -> int:
         reads = figure_reads(args.name, options)
     except ValueError as exc:
         raise TapcolumnError(str(exc)) from None
-    stored: dict[str, Any] = {}
+    read: dict[str, Any] = {}
     if args.steps is not None and "steps" in reads.tables:
-        stored["steps"] = tables.read_table(args.steps)
+        read["steps"] = tables.read_table(args.steps)
     if args.taps is not None and "taps" in reads.tables:
         lists = args.lists
         beside = args.taps.with_name(layout.table(Path(), "taps_lists").name)
         if lists is None and args.taps.is_dir() and beside.exists():
             lists = beside
         # only the columns and rows the figure declares: a run's taps never load whole
-        stored["taps"] = tables.read_taps(
+        read["taps"] = tables.read_taps(
             args.taps, reads.columns, reads.rows, reads.reduce, lists=lists
         )
     try:
-        written = draw_figure(args.name, **stored, out=args.out, options=options)
+        written = draw_figure(args.name, **read, out=args.out, options=options)
     except ValueError as exc:  # one line, already "figure <name>: ..."
         raise TapcolumnError(str(exc)) from None
     for path in written:
@@ -394,6 +386,8 @@ def _setup_store(p: argparse.ArgumentParser) -> None:
 @command("store-tables", _setup_store)
 def _store_tables(args: argparse.Namespace) -> int:
     """Merge a run's tables into a compact stored copy: scalar taps, steps, Fig. 1's lists."""
+    from tapcolumn import stored
+
     done = stored.store_tables(args.results, args.data, args.restart)
     print(
         f"{args.data}: {done.taps} taps of {len(done.scenes)} scenes "
@@ -411,6 +405,8 @@ def _setup_stored_contents(p: argparse.ArgumentParser) -> None:
 @command("stored-contents", _setup_stored_contents)
 def _stored_contents(args: argparse.Namespace) -> int:
     """Print the stored copies' scenes, instances, taps and engine CPU (a markdown table)."""
+    from tapcolumn import stored
+
     for dest in args.data:
         if not layout.table(dest, "timings").is_file():
             raise TapcolumnError(f"{layout.table(dest, 'timings')}: no stored timings there")
@@ -419,7 +415,7 @@ def _stored_contents(args: argparse.Namespace) -> int:
 
 
 def _setup_docs_tables(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--doc", type=Path, default=reproduction_doc.DOC, help="the page to write")
+    p.add_argument("--doc", type=Path, help="the page to write (default: docs/reproduction.md)")
     p.add_argument(
         "--check", action="store_true", help="only check the page shows the stored data's tables"
     )
@@ -428,6 +424,9 @@ def _setup_docs_tables(p: argparse.ArgumentParser) -> None:
 @command("docs-tables", _setup_docs_tables)
 def _docs_tables(args: argparse.Namespace) -> int:
     """Write docs/reproduction.md's stored-scenes and claims tables from the stored copies."""
+    from tapcolumn import reproduction_doc
+
+    args.doc = args.doc or reproduction_doc.DOC
     if not args.doc.is_file():
         raise TapcolumnError(f"{args.doc}: no such page")
     text = args.doc.read_text()
@@ -459,6 +458,9 @@ def _setup_claims(p: argparse.ArgumentParser) -> None:
 @command("claims", _setup_claims)
 def _claims(args: argparse.Namespace) -> int:
     """The paper's claims measured on a ramp run's tables (analysis.paper_claims)."""
+    from analysis import paper_claims
+    from tapcolumn import claims
+
     table = claims.claims_of_tables(args.steps, args.taps, args.steady, args.setting)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     table.to_csv(args.out.with_suffix(".csv"), index=False, float_format="%.10g")
@@ -474,6 +476,8 @@ def _setup_claims_side_by_side(p: argparse.ArgumentParser) -> None:
 @command("claims-side-by-side", _setup_claims_side_by_side)
 def _claims_side_by_side(args: argparse.Namespace) -> int:
     """Print several runs' claims.csv as one markdown table, a column per run."""
+    from analysis import paper_claims
+
     runs = {}
     for item in map(str, args.claims):
         name, sep, path = item.partition("=")
