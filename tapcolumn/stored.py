@@ -5,12 +5,13 @@ a time; each piece's tables are merged into one stored copy (data/reproduction/)
 `make paper` draws every figure from with no engine. The copy holds, for every scene stored so
 far: the scalar taps (phi, V, gap code, every scalar column of the taps dataset), the steps and
 the timings; and the list columns (settled heights and xs, 2 N floats a tap) only for the taps
-Fig. 1 draws. A piece replaces the stored rows of its own chains (scene, kind, instance) and
-keeps every other chain's, so storing a piece again is idempotent and a scene may be stored in
-pieces of its instances (`--config only_instances=...`, one machine's session each). The copy
-keeps each scene's share of the config (`scenes/<scene>.yaml`): a piece whose scene's share
-differs from the stored one's (or that the copy does not know) replaces that whole scene, so no
-stored scene mixes chains of two configs.
+Fig. 1 would draw from each scene alone (a superset of the ones it draws). A piece replaces the
+stored rows of its own chains (scene, kind, instance) and keeps every other chain's, so storing
+a piece again is idempotent and a scene may be stored in pieces of its instances
+(`--config only_instances=...`, one machine's session each). The copy keeps each scene's share
+of the config (`scenes/<scene>.yaml`): a piece whose scene's share differs from the stored
+one's (or that the copy does not know) replaces that whole scene, so no stored scene mixes
+chains of two configs.
 
 Beside the tables the copy may keep restarts (`restarts/<scene>/<kind>/i<k>/seg<s>.restart`, a
 segment's final state): re-running segment s + 1 from one with the study's config must give the
@@ -234,12 +235,23 @@ def store_tables(
     )
 
 
+def _each_scene(reduce: tables.Reduce) -> tables.Reduce:
+    """`reduce` applied to every scene's taps apart."""
+
+    def per_scene(taps: pd.DataFrame) -> pd.DataFrame:
+        return pd.concat([reduce(g) for _, g in taps.groupby("scene", sort=True)])
+
+    return per_scene
+
+
 def _store_figure_lists(taps: Path, run: Path, dest: Path, tmp: Path, chains: Chains) -> int:
-    """The list columns of Fig. 1's taps (chosen over the merged taps, as the figure chooses),
-    from the run for its chains and from the old copy for the others."""
+    """The list columns of the taps Fig. 1 may draw, from the run for its chains and from the
+    old copy for the others: Fig. 1's choice made in every scene apart. The figure chooses
+    among all scenes of a width, so its taps are among these; and a piece that replaces one
+    scene changes no other scene's choice, whose lists the copy then keeps."""
     scalar = [c for c in fig1_columns.TAPS_COLUMNS if c not in LIST_COLUMNS]
     chosen = tables.read_taps(
-        taps, columns=scalar + tables.SORT_KEYS, reduce=fig1_columns.TAPS_REDUCE
+        taps, columns=scalar + tables.SORT_KEYS, reduce=_each_scene(fig1_columns.TAPS_REDUCE)
     )
     frames = []
     for from_run, rows in chosen.groupby(_of_chains(chosen, chains)):

@@ -12,6 +12,7 @@ import pandas as pd
 import pyarrow as pa
 import pytest
 
+from analysis.figures import fig1_columns
 from analysis.selection import extreme_columns
 from tapcolumn import layout, reproduction_doc, stored, tables
 from tapcolumn.errors import TapcolumnError
@@ -19,7 +20,9 @@ from tapcolumn.errors import TapcolumnError
 TAPS_PER_CHAIN = 6
 
 
-def _chain(scene: str, H: float, N: int, instance: int, seed: int) -> pd.DataFrame:
+def _chain(
+    scene: str, H: float, N: int, instance: int, seed: int, phi: float | None = None
+) -> pd.DataFrame:
     rng = np.random.default_rng(seed)
     n = TAPS_PER_CHAIN
     return pd.DataFrame(
@@ -33,7 +36,7 @@ def _chain(scene: str, H: float, N: int, instance: int, seed: int) -> pd.DataFra
             "N": N,
             "mu": 0.5,
             "gamma": np.linspace(10, 2, n),
-            "phi": rng.uniform(0.6, 0.8, n),
+            "phi": rng.uniform(0.6, 0.8, n) if phi is None else np.full(n, phi),
             "n_stacked": rng.integers(0, 5, n),
             "gap_code": ["z" * (N - 1)] * n,
             "steps": rng.integers(5000, 9000, n),
@@ -51,6 +54,7 @@ def fake_run(
     engine: str = "liggghts",
     instances: tuple[int, ...] = (0, 1),
     share: str = "protocol: {seed: 1}",
+    phi: float | None = None,
 ) -> Path:
     """results/<run>'s four tables for the given chains of each scene, as the tables rule lays
     them out, its config snapshot (engine, preset) and each scene's share of the config."""
@@ -60,7 +64,7 @@ def fake_run(
         layout.scene_config(root, name).parent.mkdir(parents=True, exist_ok=True)
         layout.scene_config(root, name).write_text(f"scenes: [{{name: {name}}}]\n{share}\n")
     frames = [
-        _chain(name, H, N, i, seed + 10 * k + i)
+        _chain(name, H, N, i, seed + 10 * k + i, phi)
         for k, (name, (H, N)) in enumerate(sorted(scenes.items()))
         for i in instances
     ]
@@ -123,6 +127,42 @@ def test_pieces_merge_scene_by_scene_and_restoring_a_piece_changes_nothing(tmp_p
     assert again == done
     assert tables.data_digest(layout.table(dest, "taps")) != first  # both widths now
     assert tables.read_taps(layout.table(dest, "taps")).equals(merged)
+
+
+def test_replacing_a_scene_keeps_the_lists_fig1_then_draws_from_the_other(tmp_path):
+    """Fig. 1 draws the loosest and densest tap of each width, among all its scenes. When a
+    piece replaces the scene that held them (a changed share of the config) with one whose phi
+    is in between, the width's extremes move to the other scene, which the piece did not run:
+    the copy must already hold their lists (it keeps each scene's own extremes), and they are
+    that run's lists."""
+    both = {"H1.78_N22_mu0.5": (1.78, 22), "H1.78_N22_mu1e-05": (1.78, 22)}
+    first = fake_run(tmp_path / "first", both, seed=5)
+    dest = tmp_path / "data" / "reproduction"
+    stored.store_tables(first, dest)
+    before = extreme_columns(tables.read_taps(layout.table(dest, "taps")))
+    held = before.scene.iloc[0]  # the scene of the width's loosest tap
+    other = next(name for name in both if name != held)
+    middle = fake_run(
+        tmp_path / "middle", {held: both[held]}, seed=6, share="protocol: {seed: 2}", phi=0.7
+    )
+    stored.store_tables(middle, dest)
+    merged = tables.read_taps(layout.table(dest, "taps"))
+    chosen = extreme_columns(merged)
+    assert set(chosen.scene) == {other}, chosen
+    # read as Fig. 1 reads them from the copy; the run that made the other scene has every list
+    drawn = tables.read_taps(
+        layout.table(dest, "taps"),
+        columns=[*fig1_columns.TAPS_COLUMNS, *tables.SORT_KEYS],
+        reduce=fig1_columns.TAPS_REDUCE,
+        lists=layout.table(dest, "taps_lists"),
+    )
+    made = tables.read_taps(layout.table(first, "taps"), lists=layout.table(first, "taps_lists"))
+    assert drawn[tables.SORT_KEYS].equals(chosen[tables.SORT_KEYS])
+    made = made.set_index(tables.SORT_KEYS)
+    for row in drawn.itertuples():
+        theirs = made.loc[tuple(getattr(row, k) for k in tables.SORT_KEYS)]
+        assert list(row.heights) == list(theirs["heights"])
+        assert list(row.xs) == list(theirs["xs"])
 
 
 def _copy_tables(dest: Path) -> dict[str, pd.DataFrame]:
