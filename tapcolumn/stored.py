@@ -235,6 +235,13 @@ def store_tables(
     )
 
 
+def _among(frame: pd.DataFrame, keys: pd.DataFrame) -> pd.Series:
+    """Whether each row of `frame` is one of the rows `keys` (SORT_KEYS) names."""
+    names = set(map(tuple, keys[tables.SORT_KEYS].astype(str).to_numpy().tolist()))
+    rows = map(tuple, frame[tables.SORT_KEYS].astype(str).to_numpy().tolist())
+    return pd.Series([r in names for r in rows], index=frame.index, dtype=bool)
+
+
 def _each_scene(reduce: tables.Reduce) -> tables.Reduce:
     """`reduce` applied to every scene's taps apart."""
 
@@ -253,9 +260,17 @@ def _store_figure_lists(taps: Path, run: Path, dest: Path, tmp: Path, chains: Ch
     chosen = tables.read_taps(
         taps, columns=scalar + tables.SORT_KEYS, reduce=_each_scene(fig1_columns.TAPS_REDUCE)
     )
+    from_run = _of_chains(chosen, chains)
+    old_lists = layout.table(dest, "taps_lists")
+    # a copy stored before every scene's extremes were kept holds only the figure's own taps
+    kept = tables.read_taps(old_lists, columns=tables.SORT_KEYS) if old_lists.exists() else None
+    if kept is not None:
+        drawn = fig1_columns.TAPS_REDUCE(chosen)[tables.SORT_KEYS]
+        keep = from_run | _among(chosen, kept) | _among(chosen, drawn)
+        chosen, from_run = chosen[keep], from_run[keep]
     frames = []
-    for from_run, rows in chosen.groupby(_of_chains(chosen, chains)):
-        source = layout.table(run if from_run else dest, "taps_lists")
+    for own, rows in chosen.groupby(from_run):
+        source = layout.table(run if own else dest, "taps_lists")
         frames.append(tables.join_lists(rows, source, LIST_COLUMNS))
     lists = pd.concat(frames, ignore_index=True).drop_duplicates(tables.SORT_KEYS)
     lists = lists.sort_values(tables.SORT_KEYS, kind="stable")[tables.SORT_KEYS + LIST_COLUMNS]

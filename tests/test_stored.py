@@ -3,6 +3,7 @@ storing a piece again changes nothing, and only Fig. 1's taps keep their list co
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -163,6 +164,32 @@ def test_replacing_a_scene_keeps_the_lists_fig1_then_draws_from_the_other(tmp_pa
         theirs = made.loc[tuple(getattr(row, k) for k in tables.SORT_KEYS)]
         assert list(row.heights) == list(theirs["heights"])
         assert list(row.xs) == list(theirs["xs"])
+
+
+def test_a_copy_holding_only_fig1s_lists_takes_a_new_piece(tmp_path):
+    """A copy stored before every scene's extremes were kept holds the lists of Fig. 1's taps
+    only (one per width's extreme, not every scene's): a new piece still stores, keeping those
+    lists and adding its own scene's."""
+    both = {"H1.78_N22_mu0.5": (1.78, 22), "H1.78_N22_mu1e-05": (1.78, 22)}
+    dest = tmp_path / "data" / "reproduction"
+    stored.store_tables(fake_run(tmp_path / "first", both, seed=5), dest)
+    lists = layout.table(dest, "taps_lists")
+    figure = extreme_columns(tables.read_taps(layout.table(dest, "taps")))[tables.SORT_KEYS]
+    old = tables.read_taps(lists).merge(figure, on=tables.SORT_KEYS)
+    shutil.rmtree(lists)
+    writer = tables.DatasetWriter(lists, "taps")
+    for key, part in old.groupby(list(tables.PARTITION_KEYS), sort=True):
+        writer.write(tuple(map(str, key)), pa.Table.from_pandas(part, preserve_index=False))
+    writer.close()
+    assert len(old) == 2  # of the four taps that are the two scenes' own extremes
+    wide = fake_run(tmp_path / "wide", {"H1.846_N24_mu0.5": (1.846, 24)}, seed=7)
+    done = stored.store_tables(wide, dest)
+    after = tables.read_taps(lists)
+    assert done.listed_taps == len(after) == 4
+    assert after.merge(old, on=tables.SORT_KEYS).heights_x.map(list).tolist() == (
+        old.heights.map(list).tolist()
+    )
+    assert set(after.scene) == {*old.scene, "H1.846_N24_mu0.5"}
 
 
 def _copy_tables(dest: Path) -> dict[str, pd.DataFrame]:
