@@ -63,14 +63,35 @@ docs-tables: venv
 # one piece of the reproduction, the scenes of one width (WIDTH=1.28, or a list [1.28,1.48]):
 # its chains, its tables, then its tables merged into data/reproduction (hours at H >= 1.78:
 # docs/reproduction.md); MU=0.5 keeps one friction of that width, INSTANCES=0-9 those instances
-# of its scenes (a long scene stored in pieces, one session each). Resumable: a stopped piece
-# re-runs only its unfinished segments
+# of its scenes (a long scene stored in pieces, one session each). GROUP=2 (with INSTANCES=a-b)
+# runs and stores the instances two at a time, so a stop loses at most one group's chains.
+# ENGINE=box2d: the same with the paper's method (run reproduction_box2d, data/reproduction_box2d).
+# Resumable: a stopped piece re-runs only its unfinished segments
 WIDTH ?= 1.28
+ENGINE ?= liggghts
+PIECE_RUN = $(if $(filter box2d,$(ENGINE)),reproduction_box2d,reproduction)
+SNAKEMAKE ?= $(BIN)/snakemake
+TAPCOLUMN ?= $(BIN)/tapcolumn
 reproduction-piece: venv engine
-	$(BIN)/snakemake tables --profile workflow/profiles/default --cores $(CORES) \
-	  --configfile config/reproduction.yaml --config only_widths=$(WIDTH) $(if $(MU),only_mu=$(MU)) \
-	  $(if $(INSTANCES),only_instances=$(INSTANCES))
-	$(BIN)/tapcolumn store-tables --results results/reproduction --data $(PAPER_DATA)
+	@set -e; groups="$(INSTANCES)"; \
+	if [ -n "$(GROUP)" ]; then \
+	  case "$(GROUP)" in ''|*[!0-9]*|0) echo "GROUP=$(GROUP): not a whole number >= 1" >&2; exit 2;; esac; \
+	  case "$(INSTANCES)" in [0-9]*-[0-9]*) ;; \
+	    *) echo "GROUP=$(GROUP) needs INSTANCES=a-b (INSTANCES=$(INSTANCES))" >&2; exit 2;; esac; \
+	  first=$${groups%-*}; last=$${groups#*-}; groups=; \
+	  for ((i = first; i <= last; i += $(GROUP))); do \
+	    j=$$((i + $(GROUP) - 1)); groups="$$groups $$i-$$((j < last ? j : last))"; \
+	  done; \
+	fi; \
+	for group in $${groups:-all}; do \
+	  only=$$([ "$$group" = all ] || echo "only_instances=$$group"); \
+	  set -x; \
+	  $(SNAKEMAKE) tables --profile workflow/profiles/default --cores $(CORES) \
+	    --configfile config/reproduction.yaml --config engine=$(ENGINE) run=$(PIECE_RUN) \
+	    only_widths=$(WIDTH) $(if $(MU),only_mu=$(MU)) $$only; \
+	  $(TAPCOLUMN) store-tables --results results/$(PIECE_RUN) --data data/$(PIECE_RUN); \
+	  { set +x; } 2>/dev/null; \
+	done
 
 # everything: engine, workflow and SLURM tests included (CI runs this via .ci/run)
 test: venv engine slurm-deps

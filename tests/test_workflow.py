@@ -216,6 +216,40 @@ def test_a_piece_of_the_reproduction_plans_only_its_widths_segments(tmp_path):
     )
 
 
+def test_make_reproduction_piece_runs_and_stores_group_by_group():
+    """`make reproduction-piece INSTANCES=0-4 GROUP=2` tables and stores instances 0-1, 2-3 and
+    4 one after the other (a stop loses at most one group); ENGINE=box2d goes to the Box2D run
+    and copy; GROUP without a range, or not a whole number, stops before anything runs."""
+
+    def piece(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run(
+            ["make", "-s", "reproduction-piece", "SNAKEMAKE=echo", "TAPCOLUMN=echo", *args],
+            cwd=REPO,
+            capture_output=True,
+            text=True,
+        )
+
+    done = piece("WIDTH=1.846", "MU=0.5", "INSTANCES=0-4", "GROUP=2")
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.splitlines()
+    assert len(lines) == 6, lines
+    for k, group in enumerate(["0-1", "2-3", "4-4"]):
+        table, store = lines[2 * k], lines[2 * k + 1]
+        assert table.startswith("tables ") and table.endswith(
+            f"engine=liggghts run=reproduction only_widths=1.846 only_mu=0.5 only_instances={group}"
+        ), table
+        assert store == "store-tables --results results/reproduction --data data/reproduction"
+    box2d = piece("WIDTH=1.28", "ENGINE=box2d").stdout.splitlines()
+    assert box2d[0].endswith("engine=box2d run=reproduction_box2d only_widths=1.28"), box2d
+    assert box2d[1].endswith("--results results/reproduction_box2d --data data/reproduction_box2d")
+    for args, message in [
+        (("INSTANCES=3", "GROUP=2"), "GROUP=2 needs INSTANCES=a-b (INSTANCES=3)"),
+        (("INSTANCES=0-3", "GROUP=0"), "GROUP=0: not a whole number >= 1"),
+    ]:
+        bad = piece(*args)
+        assert bad.returncode != 0 and message in bad.stderr and not bad.stdout, bad
+
+
 def test_a_configfile_study_is_that_file_plus_the_defaults(tmp_path):
     """The default config with its `steady` section removed plans no steady chain: keys a
     --configfile omits come from the schema's defaults, never from config.yaml."""
