@@ -328,9 +328,10 @@ def test_figures_from_stored_tables_start_no_engine(smoke_run, tmp_path, layout_
             check=True,
             capture_output=True,
         )
-        every = tables.read_taps(copy / "taps.parquet", columns=["tap"])
+        every = tables.read_taps(copy / "taps.parquet", columns=["scene", "tap"])
         lists = tables.read_taps(copy / "taps_lists.parquet")
-        assert 0 < len(lists) <= 2 < len(every)  # one width: its lowest and highest phi
+        # each scene's lowest and highest phi (Fig. 1 draws those of each width among them)
+        assert 0 < len(lists) <= 2 * every.scene.nunique() < len(every)
         from_tables = f"from_tables={copy}"
     else:
         # timings too: the figure cost_per_gamma is drawn from it (without it, it is left out)
