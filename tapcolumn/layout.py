@@ -31,6 +31,9 @@ CONFIG_FILE = "config.yaml"  # a run's (or a scene's) config as its jobs read it
 SEGMENT_TAPS = "taps.parquet"  # a segment's rows; its presence marks the segment finished
 TABLES = ("taps", "taps_lists", "steps", "timings")
 DATASETS = ("taps", "taps_lists")  # directories of parquet files, the others single files
+# the study fig5_pours' pours and steady states as stored in the data folder (`make paper`)
+STORED_POURS = Path("data/studies/fig5_pours_runs.csv")
+STORED_STEADY = Path("data/studies/fig5_pours.csv")
 
 # Path parts may be Snakemake wildcards ("{scene}"), so the rules' patterns come from here too.
 Part = str | int

@@ -16,7 +16,7 @@ from pathlib import Path
 import pandas as pd
 
 from analysis import paper_claims
-from tapcolumn import stored
+from tapcolumn import layout, stored
 from tapcolumn.claims import stored_claims
 from tapcolumn.errors import TapcolumnError
 
@@ -26,7 +26,7 @@ COPIES = {
     "LIGGGHTS accurate": Path("data/reproduction"),
     "Box2D (paper's method)": Path("data/reproduction_box2d"),
 }
-STEADY = Path("data/studies/fig5_pours.csv")  # Fig. 5's stored steady states (common.smk's)
+STEADY = layout.STORED_STEADY  # Fig. 5's stored steady states
 
 
 def claims_columns(

@@ -98,10 +98,15 @@ def _chains_of(dataset: Path) -> Chains:
     return set(zip(frame.scene.astype(str), frame.instance.astype(int), strict=True))
 
 
+def _rows_in(frame: pd.DataFrame, columns: list[str], keys: set[tuple]) -> pd.Series:
+    """Which rows of `frame` have their `columns` (as text) among `keys`."""
+    rows = map(tuple, frame[columns].astype(str).to_numpy().tolist())
+    return pd.Series([r in keys for r in rows], index=frame.index, dtype=bool)
+
+
 def _of_chains(frame: pd.DataFrame, chains: Chains) -> pd.Series:
     """Which rows of a table (scene and instance columns) belong to one of `chains`."""
-    keys = zip(frame.scene.astype(str), frame.instance.astype(int), strict=True)
-    return pd.Series([k in chains for k in keys], index=frame.index, dtype=bool)
+    return _rows_in(frame, ["scene", "instance"], {(s, str(i)) for s, i in chains})
 
 
 def _kept(frame: pd.DataFrame, scenes: set[str], chains: Chains) -> pd.DataFrame:
@@ -238,8 +243,7 @@ def store_tables(
 def _among(frame: pd.DataFrame, keys: pd.DataFrame) -> pd.Series:
     """Whether each row of `frame` is one of the rows `keys` (SORT_KEYS) names."""
     names = set(map(tuple, keys[tables.SORT_KEYS].astype(str).to_numpy().tolist()))
-    rows = map(tuple, frame[tables.SORT_KEYS].astype(str).to_numpy().tolist())
-    return pd.Series([r in names for r in rows], index=frame.index, dtype=bool)
+    return _rows_in(frame, tables.SORT_KEYS, names)
 
 
 def _each_scene(reduce: tables.Reduce) -> tables.Reduce:

@@ -133,8 +133,8 @@ except tc_stored.TapcolumnError as exc:
     raise WorkflowError(str(exc)) from None
 # the study fig5_pours' pours and steady states as stored in the data folder (studies.smk):
 # Fig. 5's claims and figure for `make paper`
-STORED_POURS = "data/studies/fig5_pours_runs.csv"
-STORED_STEADY = "data/studies/fig5_pours.csv"
+STORED_POURS = str(tc_layout.STORED_POURS)
+STORED_STEADY = str(tc_layout.STORED_STEADY)
 SCENES = {s["name"]: s for s in STUDY["scenes"]}
 CHAINS = list(tc_layout.chains(STUDY))
 if not CHAINS:
