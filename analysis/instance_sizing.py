@@ -16,6 +16,15 @@ import math
 import numpy as np
 import pandas as pd
 
+TARGET_SE = {1.28: 0.001, 1.48: 0.003, 1.78: 0.003, 1.846: 0.003}
+"""The reproduction's target s.e. of a phi(Gamma) point per studied width (issue 19: 0.003,
+0.001 at H = 1.28, where the model's whole phi range is 0.02)."""
+
+
+def target_se(h: float) -> float:
+    """The target s.e. of a phi(Gamma) point at width h: the studied width's, else 0.003."""
+    return TARGET_SE.get(round(float(h), 3), 0.003)
+
 
 def instances_needed(sd: float, target_se: float, samples_per_instance: int) -> int:
     """Smallest n with sd / sqrt(n * samples_per_instance) <= target_se (at least one)."""
@@ -24,6 +33,14 @@ def instances_needed(sd: float, target_se: float, samples_per_instance: int) -> 
     if not np.isfinite(sd):
         raise ValueError(f"spread {sd!r} is not finite")
     return max(1, math.ceil((sd / target_se) ** 2 / samples_per_instance - 1e-9))
+
+
+def instances_for_se(instances: int, se: float, target_se: float) -> int:
+    """The instances that bring a point measured at s.e. ``se`` from ``instances`` to the target
+    (s.e. falls as one over the square root of the instances; at least one)."""
+    if not target_se > 0 or instances < 1 or not np.isfinite(se):
+        raise ValueError(f"need target_se > 0, instances >= 1, a finite se (got {se!r})")
+    return max(1, math.ceil(instances * (se / target_se) ** 2 - 1e-9))
 
 
 def pour_spreads(cells: pd.DataFrame) -> pd.DataFrame:

@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 from scipy import stats
 
 from analysis import bowles_ashwin as ba
+from analysis.instance_sizing import instances_for_se, target_se
 from analysis.pour_canonical import FRICTIONLESS_MU
 from analysis.scaling import locate_minimum
 from analysis.steps import pooled_moments
@@ -56,7 +57,7 @@ PAPER_PEAK_PHI = 0.633
 """The paper's phi of the largest frictionless sigma_V^2 at H = 1.28 (its section 4)."""
 
 _SCENE_KEYS = ["scene", "H", "N", "mu", "frictional"]
-_SAMPLE_COLUMNS = [*_SCENE_KEYS, "gamma_nominal", "n", "phi_mean", "V_mean", "V_var"]
+_SAMPLE_COLUMNS = [*_SCENE_KEYS, "gamma_nominal", "instance", "n", "phi_mean", "V_mean", "V_var"]
 
 
 def ramp_samples(steps: pd.DataFrame) -> pd.DataFrame:
@@ -104,6 +105,7 @@ def scene_curves(samples: pd.DataFrame) -> dict[str, pd.DataFrame]:
         curve.attrs["var_draws"] = np.stack([r[5] for r in rows], axis=1)
         first = scene.iloc[0]
         curve.attrs.update({k: first[k] for k in _SCENE_KEYS})
+        curve.attrs["instances"] = int(scene["instance"].nunique())
         curves[str(name)] = curve
     return curves
 
@@ -139,6 +141,28 @@ def _row(curve: pd.DataFrame | dict, claim: str, **fields: object) -> dict[str, 
     }
     row.update(fields)
     return row
+
+
+def _precision(curve: pd.DataFrame) -> dict[str, object]:
+    """The design's test (issue 19): the largest s.e. of a phi(Gamma) point against the width's
+    target, and the instances that reach the target at the measured spread."""
+    target = target_se(float(curve.attrs["H"]))
+    worst = curve.phi_sem.idxmax() if curve.phi_sem.notna().any() else None
+    if worst is None:
+        return _row(curve, "point_precision", reference=target, detail="one sample per Gamma")
+    sem = float(curve.phi_sem[worst])
+    instances = int(curve.attrs["instances"])
+    needed = instances_for_se(instances, sem, target)
+    return _row(
+        curve,
+        "point_precision",
+        value=sem,
+        reference=target,
+        verdict="holds" if sem <= target else "differs",
+        detail=f"largest at Gamma {curve.gamma[worst]:g} ({int(curve['count'][worst])} samples, "
+        f"{instances} instances); {needed} instance{'s' if needed > 1 else ''} reach {target:g} "
+        "at this spread",
+    )
 
 
 def _narrow_range(curve: pd.DataFrame) -> dict[str, object]:
@@ -484,6 +508,7 @@ def steady_claims(table: pd.DataFrame, setting: str) -> pd.DataFrame:
 SCENE_CLAIMS: tuple[
     tuple[Callable[[pd.DataFrame], dict[str, object]], Callable[[dict], bool]], ...
 ] = (
+    (_precision, lambda a: True),
     (_narrow_range, lambda a: True),
     (_minimum, lambda a: True),
     (_below_smax, lambda a: True),
@@ -512,6 +537,7 @@ def claims_table(steps: pd.DataFrame, taps: pd.DataFrame) -> pd.DataFrame:
 
 
 CLAIM_TEXT = {
+    "point_precision": "the design: Fig. 3's points reach their target s.e. (largest s.e., target)",
     "discrete_volumes": "frictionless V takes only the model's discrete values (share of taps)",
     "narrow_range": "tapping's phi range is much narrower than the model's (range, model's)",
     "phi_minimum": "phi(Gamma) has a minimum (its Gamma)",

@@ -1,15 +1,23 @@
-"""Ramp instances from the spread over pours (analysis.instance_sizing), and the first piece's
-summary (tapcolumn.studies.summarise.reproduction_spreads) on synthetic pours."""
+"""Ramp instances from the spread over pours (analysis.instance_sizing), the first piece's
+summary (tapcolumn.studies.summarise.reproduction_spreads) on synthetic pours, and the
+reproduction's config against its stored ramps' own spread."""
 
 from __future__ import annotations
+
+import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+import yaml
 from test_studies import synthetic_pours
 
 from analysis import instance_sizing
+from tapcolumn.claims import stored_claims
 from tapcolumn.studies import summarise
+
+REPO = Path(__file__).resolve().parent.parent
 
 
 def test_instances_reach_the_target_and_one_fewer_does_not():
@@ -26,6 +34,33 @@ def test_instances_reach_the_target_and_one_fewer_does_not():
 def test_instances_refuse_a_meaningless_target(args):
     with pytest.raises(ValueError):
         instance_sizing.instances_needed(*args)
+
+
+@pytest.mark.parametrize(
+    ("instances", "se", "target", "needed"),
+    [(10, 0.0043, 0.003, 21), (2, 0.0009, 0.001, 2), (10, 0.0006, 0.003, 1)],
+)
+def test_instances_for_a_measured_se_scale_with_its_square(instances, se, target, needed):
+    n = instance_sizing.instances_for_se(instances, se, target)
+    assert n == needed
+    assert se * math.sqrt(instances / n) <= target * (1 + 1e-12)
+    assert n == 1 or se * math.sqrt(instances / (n - 1)) > target
+
+
+def test_the_reproduction_config_asks_for_what_its_stored_ramps_spread_needs():
+    """Every scene's instances in config/reproduction.yaml are at least what the stored ramp's
+    largest point s.e. asks for (the claims' "the design" row, LIGGGHTS accurate), so running
+    the config to its end meets the target s.e. at the spread measured so far."""
+    config = yaml.safe_load((REPO / "config" / "reproduction.yaml").read_text())
+    counts = {(s["H"], s["mu"]): s["instances"] for s in config["scenes"]}
+    claims = stored_claims(REPO / "data" / "reproduction")
+    rows = claims[claims.claim == "point_precision"].dropna(subset=["value"])
+    assert len(rows) >= 7, rows
+    for row in rows.itertuples():
+        stored_instances = int(row.detail.split(", ")[1].split()[0])
+        needed = instance_sizing.instances_for_se(stored_instances, row.value, row.reference)
+        (count,) = [n for (h, mu), n in counts.items() if h == row.H and math.isclose(mu, row.mu)]
+        assert count >= needed, (row.scene, count, needed)
 
 
 def test_the_largest_spread_over_gamma_sets_a_scenes_instances():

@@ -243,3 +243,24 @@ def test_steady_claims_give_the_verdicts_their_numbers_imply() -> None:
     assert densest.reference == pytest.approx(ba.canonical_pmf(24, 1.846, 0.39)[0], rel=1e-12)
     assert 0.0 < densest.reference < 1.0
     assert steady_claims(table, "no such setting").empty
+
+
+@pytest.mark.parametrize(("noise", "verdict"), [(0.002, "holds"), (0.012, "differs")])
+def test_the_design_precision_is_the_largest_point_error_against_its_target(noise, verdict):
+    """8 samples per Gamma from 2 instances: s.e. ~ noise / sqrt(8) against H = 1.846's 0.003;
+    the instances asked for scale as the squared ratio."""
+    steps = ramp_steps(1.846, 24, 0.5, lambda g: 0.70, noise=noise)
+    row = claim(claims_table(steps, lattice_taps(1.846, 24, 1e-5, 0)), "point_precision")
+    assert row.reference == 0.003
+    assert row.verdict == verdict
+    # the largest of 16 s.e. estimates from 8 samples each: within 1.6x of the true s.e.
+    assert noise / math.sqrt(8) <= row.value <= 1.6 * noise / math.sqrt(8)
+    needed = int(row.detail.split("); ")[1].split()[0])
+    assert needed == max(1, math.ceil(2 * (row.value / 0.003) ** 2 - 1e-9))
+
+
+def test_the_design_precision_at_h128_asks_for_its_tighter_target():
+    steps = ramp_steps(1.28, 17, 0.5, lambda g: 0.80, noise=0.004)
+    row = claim(claims_table(steps, lattice_taps(1.28, 17, 1e-5, 0)), "point_precision")
+    assert row.reference == 0.001
+    assert row.verdict == "differs"

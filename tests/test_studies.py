@@ -1256,7 +1256,7 @@ def test_reproduction_instances_meet_the_measured_pour_spreads():
     config = yaml.safe_load((cfg.REPO / "config" / "reproduction.yaml").read_text())
     cycles = config["protocol"]["cycles"]
     sizes = instance_sizing.scene_instances(
-        spreads[spreads.setting == "accurate"], summarise.REPRODUCTION_TARGET_SE, 2 * cycles
+        spreads[spreads.setting == "accurate"], instance_sizing.TARGET_SE, 2 * cycles
     )
     assert len(sizes) == 4
     for size in sizes.itertuples():

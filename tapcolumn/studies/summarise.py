@@ -577,10 +577,8 @@ def own_time_step(
     (out / "own_time_step.md").write_text("\n".join(lines) + "\n")
 
 
-# the reproduction's ramp (config/reproduction.yaml): its points' target s.e. per width (issue
-# 19: 0.003, 0.001 at H = 1.28) and its samples per instance (2 branches per cycle)
+# the reproduction's ramp: its samples per instance are 2 branches per cycle
 REPRODUCTION_CONFIG = REPO / "config" / "reproduction.yaml"
-REPRODUCTION_TARGET_SE = {1.28: 0.001, 1.48: 0.003, 1.78: 0.003, 1.846: 0.003}
 
 
 def reproduction_spreads(runs: pd.DataFrame, record: Mapping[str, Any], out: Path) -> None:
@@ -588,7 +586,7 @@ def reproduction_spreads(runs: pd.DataFrame, record: Mapping[str, Any], out: Pat
     Gamma), and the ramp instances per scene it asks for (analysis.instance_sizing)."""
     cycles = int(read_yaml(REPRODUCTION_CONFIG)["protocol"]["cycles"])
     spreads = instance_sizing.pour_spreads(stats.pour_cells(runs))
-    sizes = instance_sizing.scene_instances(spreads, REPRODUCTION_TARGET_SE, 2 * cycles)
+    sizes = instance_sizing.scene_instances(spreads, instance_sizing.TARGET_SE, 2 * cycles)
     spreads.to_csv(out / "reproduction_spreads.csv", index=False)
     cell = _first_cell(record)
     lines = [
