@@ -537,7 +537,8 @@ def claims_table(steps: pd.DataFrame, taps: pd.DataFrame) -> pd.DataFrame:
 
 
 CLAIM_TEXT = {
-    "point_precision": "the design: Fig. 3's points reach their target s.e. (largest s.e., target)",
+    "point_precision": "the design: phi(Gamma) points (branches pooled) reach their target s.e. "
+    "(largest s.e., target)",
     "discrete_volumes": "frictionless V takes only the model's discrete values (share of taps)",
     "narrow_range": "tapping's phi range is much narrower than the model's (range, model's)",
     "phi_minimum": "phi(Gamma) has a minimum (its Gamma)",
