@@ -1,10 +1,11 @@
 """docs/reproduction.md's generated tables: what the stored copies hold and the claims they give.
 
-Two tables of the reproduction's page are not written by hand: the stored scenes (instances,
-taps, engine CPU of every stored copy) and the claims side by side (LIGGGHTS `accurate` and the
-paper's method, with Fig. 5's stored steady states). `tapcolumn docs-tables` (`make docs-tables`)
-writes them into the page after a piece is stored; `--check` (and tests/test_stored.py) fails
-while the page shows numbers the stored data no longer gives.
+Three tables of the reproduction's page are not written by hand: the stored scenes (instances,
+taps, engine CPU of every stored copy), what is left to run (tapcolumn.remaining) and the claims
+side by side (LIGGGHTS `accurate` and the paper's method, with Fig. 5's stored steady states).
+`tapcolumn docs-tables` (`make docs-tables`) writes them into the page after a piece is stored;
+`--check` (and tests/test_stored.py) fails while the page shows numbers the stored data no
+longer gives.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from pathlib import Path
 import pandas as pd
 
 from analysis import paper_claims
-from tapcolumn import layout, stored
+from tapcolumn import layout, remaining, stored
 from tapcolumn.claims import stored_claims
 from tapcolumn.errors import TapcolumnError
 
@@ -47,9 +48,12 @@ def generated_tables(
     copies: Mapping[str, Path] = COPIES, steady: Path | None = STEADY
 ) -> list[str]:
     """The page's generated tables (markdown, each ending in a newline), in page order."""
+    claims = claims_columns(copies, steady)
+    left = remaining.left_table({copies[name]: table for name, table in claims.items()})
     return [
         stored.contents_markdown(copies.values()),
-        paper_claims.side_by_side_markdown(claims_columns(copies, steady)),
+        remaining.left_markdown(left),
+        paper_claims.side_by_side_markdown(claims),
     ]
 
 

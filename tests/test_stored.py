@@ -356,17 +356,18 @@ def test_make_paper_reads_fig5s_steady_states_of_the_runs_own_engine(run, settin
 
 def test_docs_tables_are_the_stored_copies_tables():
     """docs/reproduction.md's stored-scenes table is `tapcolumn stored-contents` of the stored
-    copies as committed, and its claims table what `make paper` measures on them (their ramps
-    and Fig. 5's stored steady states), side by side: no number of either is one the stored
-    data no longer gives."""
+    copies as committed, its table of what is left follows from them and the config, and its
+    claims table is what `make paper` measures on them (their ramps and Fig. 5's stored steady
+    states), side by side: no number of any is one the stored data no longer gives."""
     with pytest.MonkeyPatch.context() as mp:
         mp.chdir(REPO)
-        contents, claims_table = reproduction_doc.generated_tables()
+        contents, left, claims_table = reproduction_doc.generated_tables()
         page = reproduction_doc.DOC.read_text()
     assert contents.startswith("| stored copy | engine | scene |")
+    assert left.startswith("| stored copy | scene | configured | stored |")
     assert claims_table.startswith("| claim | scene | LIGGGHTS accurate | Box2D")
-    assert contents in page, "stale stored table in docs/reproduction.md: run make docs-tables"
-    assert claims_table in page, "stale claims table in docs/reproduction.md: run make docs-tables"
+    for table in (contents, left, claims_table):
+        assert table in page, f"stale {table[:40]!r}... in docs/reproduction.md: make docs-tables"
 
 
 def test_docs_tables_replaces_each_table_and_nothing_else(tmp_path):
@@ -389,7 +390,7 @@ def test_docs_tables_replaces_each_table_and_nothing_else(tmp_path):
         mp.chdir(REPO)
         tables = reproduction_doc.generated_tables()
     # the claims table's last cell changed: its first line (how it is found) stays
-    stale = "\n".join([tables[0], tables[1][:-1] + " 0\n"])
+    stale = "\n".join([*tables[:-1], tables[-1][:-1] + " 0\n"])
     doc.write_text(f"# r\n\n{stale}\nafter\n")
     run = [sys.executable, "-m", "tapcolumn", "docs-tables", "--doc", str(doc)]
     fail = subprocess.run([*run, "--check"], cwd=REPO, capture_output=True, text=True)
