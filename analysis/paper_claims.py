@@ -57,7 +57,17 @@ PAPER_PEAK_PHI = 0.633
 """The paper's phi of the largest frictionless sigma_V^2 at H = 1.28 (its section 4)."""
 
 _SCENE_KEYS = ["scene", "H", "N", "mu", "frictional"]
-_SAMPLE_COLUMNS = [*_SCENE_KEYS, "gamma_nominal", "instance", "n", "phi_mean", "V_mean", "V_var"]
+_SAMPLE_COLUMNS = [
+    *_SCENE_KEYS,
+    "gamma_nominal",
+    "instance",
+    "cycle",
+    "direction",
+    "n",
+    "phi_mean",
+    "V_mean",
+    "V_var",
+]
 
 
 def ramp_samples(steps: pd.DataFrame) -> pd.DataFrame:
@@ -92,6 +102,20 @@ def _curve_draws(scene: pd.DataFrame, rng: np.random.Generator) -> Iterator[tupl
         yield float(gamma), float(phi), sem, float(var), phi_draws, var_draws
 
 
+_PAIRED_KEYS = ("instance", "cycle", "direction", "gamma_nominal")
+
+
+def paired_differences(scene: pd.DataFrame, by: str, first: object, second: object) -> pd.DataFrame:
+    """phi of the ``first`` minus the ``second`` value of column ``by`` (a direction, a cycle)
+    per matching (instance, cycle, direction, gamma_nominal) step of one scene's samples, the
+    column ``by`` left out; column ``d``. Empty when either value is missing."""
+    keys = [k for k in _PAIRED_KEYS if k != by]
+    wide = scene.pivot_table(index=keys, columns=by, values="phi_mean", aggfunc="mean")
+    if first not in wide.columns or second not in wide.columns or first == second:
+        return pd.DataFrame(columns=[*keys, "d"])
+    return (wide[first] - wide[second]).dropna().rename("d").reset_index()
+
+
 def scene_curves(samples: pd.DataFrame) -> dict[str, pd.DataFrame]:
     """Per scene: its curve (gamma, phi, phi_sem, V_var, count) with bootstrap draws as arrays
     in ``.attrs['phi_draws']`` and ``.attrs['var_draws']`` (BOOTSTRAP x Gamma)."""
@@ -106,6 +130,9 @@ def scene_curves(samples: pd.DataFrame) -> dict[str, pd.DataFrame]:
         first = scene.iloc[0]
         curve.attrs.update({k: first[k] for k in _SCENE_KEYS})
         curve.attrs["instances"] = int(scene["instance"].nunique())
+        cycles = sorted(scene["cycle"].unique())
+        curve.attrs["branch_differences"] = paired_differences(scene, "direction", "down", "up")
+        curve.attrs["cycle_differences"] = paired_differences(scene, "cycle", cycles[0], cycles[-1])
         curves[str(name)] = curve
     return curves
 
@@ -163,6 +190,44 @@ def _precision(curve: pd.DataFrame) -> dict[str, object]:
         f"{instances} instances); {needed} instance{'s' if needed > 1 else ''} reach {target:g} "
         "at this spread",
     )
+
+
+def _offset(curve: pd.DataFrame, claim: str, attr: str, unit: list[str]) -> dict[str, object]:
+    """The mean over ``unit`` groups (each one sample: a chain's Gamma steps are correlated) of
+    their mean paired difference ``curve.attrs[attr]``, against zero; the detail names the
+    Gamma of the largest mean difference. It tests a systematic offset, not one Gamma's."""
+    d = curve.attrs[attr]
+    if d.empty:
+        return _row(curve, claim, reference=0.0, detail="nothing to pair")
+    units = d.groupby(unit).d.mean()
+    value = float(units.mean())
+    error = float(units.std(ddof=1) / math.sqrt(len(units))) if len(units) > 1 else math.nan
+    locked = value == 0.0 and error == 0.0  # every chain the same packing on both sides
+    per_gamma = d.groupby("gamma_nominal").d.agg(["mean", "std", "size"])
+    worst = per_gamma["mean"].abs().idxmax()
+    at = per_gamma.loc[worst]
+    return _row(
+        curve,
+        claim,
+        value=value,
+        error=error,
+        reference=0.0,
+        verdict="holds" if locked else _agrees(value, 0.0, error),
+        detail=f"{len(units)} samples; largest at Gamma {worst:g}: "
+        f"{at['mean']:+.4f} +- {at['std'] / math.sqrt(at['size']):.4f} ({int(at['size'])} pairs)",
+    )
+
+
+def _branches_agree(curve: pd.DataFrame) -> dict[str, object]:
+    """The paper's premise for pooling: the annealed protocol gives one mean phi per Gamma,
+    whichever branch: down minus up, a sample per (instance, cycle)."""
+    return _offset(curve, "branches_agree", "branch_differences", ["instance", "cycle"])
+
+
+def _cycles_agree(curve: pd.DataFrame) -> dict[str, object]:
+    """The same for the repetitions: the first cycle (its down branch starts from the pour)
+    minus the last, a sample per (instance, direction)."""
+    return _offset(curve, "cycles_agree", "cycle_differences", ["instance", "direction"])
 
 
 def _narrow_range(curve: pd.DataFrame) -> dict[str, object]:
@@ -509,6 +574,8 @@ SCENE_CLAIMS: tuple[
     tuple[Callable[[pd.DataFrame], dict[str, object]], Callable[[dict], bool]], ...
 ] = (
     (_precision, lambda a: True),
+    (_branches_agree, lambda a: True),
+    (_cycles_agree, lambda a: True),
     (_narrow_range, lambda a: True),
     (_minimum, lambda a: True),
     (_below_smax, lambda a: True),
@@ -539,6 +606,10 @@ def claims_table(steps: pd.DataFrame, taps: pd.DataFrame) -> pd.DataFrame:
 CLAIM_TEXT = {
     "point_precision": "the design: phi(Gamma) points (branches pooled) reach their target s.e. "
     "(largest s.e., target)",
+    "branches_agree": "the annealed ramp gives one phi per Gamma: its branches agree "
+    "(mean down - up)",
+    "cycles_agree": "the annealed ramp gives one phi per Gamma: its repetitions agree "
+    "(mean first - last cycle)",
     "discrete_volumes": "frictionless V takes only the model's discrete values (share of taps)",
     "narrow_range": "tapping's phi range is much narrower than the model's (range, model's)",
     "phi_minimum": "phi(Gamma) has a minimum (its Gamma)",

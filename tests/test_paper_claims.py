@@ -264,3 +264,32 @@ def test_the_design_precision_at_h128_asks_for_its_tighter_target():
     row = claim(claims_table(steps, lattice_taps(1.28, 17, 1e-5, 0)), "point_precision")
     assert row.reference == 0.001
     assert row.verdict == "differs"
+
+
+@pytest.mark.parametrize(("offset", "verdict"), [(0.0, "holds"), (0.004, "differs")])
+def test_branches_agree_unless_one_branch_is_offset(offset, verdict):
+    """Down branch shifted by `offset` against noise 1e-3 over 16 Gamma x 4 chain-cycles: the
+    mean down - up is the offset within 2 s.e., and it is told from no offset."""
+    steps = ramp_steps(1.846, 24, 0.5, lambda g: 0.70, noise=1e-3)
+    steps.loc[steps.direction == "down", "phi_mean"] += offset
+    row = claim(claims_table(steps, lattice_taps(1.846, 24, 1e-5, 0)), "branches_agree")
+    assert row.verdict == verdict
+    assert abs(row.value - offset) <= 2.0 * row.error
+    assert 0.0 < row.error < 1e-3
+
+
+def test_branches_agree_for_chains_locked_in_one_packing():
+    steps = ramp_steps(1.846, 24, 1e-5, lambda g: 0.70, noise=0.0)
+    row = claim(claims_table(steps, lattice_taps(1.846, 24, 1e-5, 0)), "branches_agree")
+    assert (row.value, row.error, row.verdict) == (0.0, 0.0, "holds")
+
+
+def test_a_first_cycle_looser_than_the_last_is_told_and_branches_still_agree():
+    """The first cycle 0.005 looser (a pour not yet annealed) against noise 1e-3: the cycles
+    differ by that within 2 s.e., the branches (both cycles alike) agree."""
+    steps = ramp_steps(1.846, 24, 0.5, lambda g: 0.70, noise=1e-3)
+    steps.loc[steps.cycle == 0, "phi_mean"] -= 0.005
+    table = claims_table(steps, lattice_taps(1.846, 24, 1e-5, 0))
+    cycles = claim(table, "cycles_agree")
+    assert cycles.verdict == "differs" and abs(cycles.value + 0.005) <= 2.0 * cycles.error
+    assert claim(table, "branches_agree").verdict == "holds"
