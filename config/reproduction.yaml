@@ -53,7 +53,11 @@ outputs:
 steady:
   widths: []
 
-# one kept tap per step: Fig. 6 pools every instance, cycle and branch of a Gamma (jackknife error
-# bars over instances), as the claims do
+# about one independent sample per step: Fig. 6 pools every instance, cycle and branch of a
+# Gamma (jackknife error bars over instances), as the claims do
 analysis:
   fluctuations_pool: all
+  # a step's last 2 of its 3 taps: a deterministic tap can hold a chain in a 2-cycle (one defect
+  # flipping each tap), which one kept tap samples at one phase; tap 2 keeps no measurable
+  # memory of the previous Gamma (docs/reproduction.md, "Where the information comes from")
+  taps_averaged: 2

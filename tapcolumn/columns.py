@@ -169,7 +169,9 @@ STEPS: dict[str, Column] = {
     "step": _STEP,
     "direction": _DIRECTION,
     "gamma_nominal": _GAMMA_NOMINAL,
-    "n": Column("", "Taps averaged: the step's last protocol.taps_averaged taps."),
+    "n": Column(
+        "", "Taps averaged: the step's last analysis.taps_averaged (else protocol's) taps."
+    ),
     "gamma": Column("", "Mean applied tap intensity Gamma of those taps."),
     "phi_mean": Column("", "Mean packing fraction `phi` of those taps."),
     "phi_sem": Column(
@@ -225,7 +227,8 @@ _ABOUT = {
     "reader (`pandas.read_parquet('taps.parquet')` gives every scalar column, its rows in the "
     "reader's file order).",
     "steps.parquet": "One row per ramp Gamma step of every chain: statistics of the step's last "
-    "`protocol.taps_averaged` taps (`analysis.steps.aggregate_steps`); steady-state chains "
+    "`analysis.taps_averaged` (else `protocol.taps_averaged`) taps "
+    "(`analysis.steps.aggregate_steps`); steady-state chains "
     "have no rows here.",
     "timings.parquet": "Engine cost of every tap, kept apart from taps.parquet because it "
     "varies from run to run.",

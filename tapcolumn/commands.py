@@ -398,6 +398,28 @@ def _store_tables(args: argparse.Namespace) -> int:
     return 0
 
 
+def _setup_restep(p: argparse.ArgumentParser) -> None:
+    p.add_argument("data", type=Path, help="stored copy, e.g. data/reproduction")
+    p.add_argument(
+        "--taps-averaged",
+        type=int,
+        required=True,
+        help="the last taps of a step to average (config analysis.taps_averaged)",
+    )
+
+
+@command("restep", _setup_restep)
+def _restep(args: argparse.Namespace) -> int:
+    """Rebuild a stored copy's steps from its taps with another number of taps averaged."""
+    from tapcolumn import stored
+
+    if not layout.table(args.data, "taps").is_dir():
+        raise TapcolumnError(f"{layout.table(args.data, 'taps')}: no stored taps there")
+    rows = stored.restep(args.data, args.taps_averaged)
+    print(f"{args.data}: {rows} steps, each of its last {args.taps_averaged} taps", file=sys.stderr)
+    return 0
+
+
 def _setup_stored_contents(p: argparse.ArgumentParser) -> None:
     p.add_argument("data", type=Path, nargs="+", help="stored copies, e.g. data/reproduction")
 

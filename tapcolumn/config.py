@@ -168,6 +168,12 @@ def _check_physics(config: dict[str, Any], source: str) -> None:
             f"{source}: protocol.taps_averaged = {proto['taps_averaged']} must be <= "
             f"protocol.taps_per_step = {proto['taps_per_step']}"
         )
+    averaged = config["analysis"].get("taps_averaged")
+    if averaged is not None and averaged > proto["taps_per_step"]:
+        raise ConfigError(
+            f"{source}: analysis.taps_averaged = {averaged} must be <= "
+            f"protocol.taps_per_step = {proto['taps_per_step']}"
+        )
     for name, preset in config["presets"].items():
         if preset["sleep_ke"] < preset["settle_ke"]:
             raise ConfigError(
@@ -193,6 +199,13 @@ def preset_defaults() -> dict[str, Any]:
     """The schema's defaults of the optional preset keys (for presets built in code)."""
     props = load_schema()["$defs"]["preset"]["properties"]
     return {k: v["default"] for k, v in props.items() if "default" in v}
+
+
+def step_taps(config: dict[str, Any]) -> int:
+    """How many of a ramp step's last taps the steps table averages: analysis.taps_averaged,
+    else protocol.taps_averaged (a validated config)."""
+    averaged = config.get("analysis", {}).get("taps_averaged")
+    return int(config["protocol"]["taps_averaged"] if averaged is None else averaged)
 
 
 def equal_height_n(h: float) -> int:

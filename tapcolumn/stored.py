@@ -19,7 +19,9 @@ stored rows (tests/test_stored.py).
 
 The copy records what made it (`origin.yaml`: the engine and preset of the run's config), so
 that a rebuild from it (`make paper`) reads the settings of that engine and a piece of another
-engine cannot be merged into it.
+engine cannot be merged into it. Its steps are a function of its taps (how many of a step's
+last taps they average is their column `n`): `restep` rebuilds them for another averaging, and
+a piece whose steps average another number of taps is refused.
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ import pyarrow.parquet as pq
 import yaml
 
 from analysis.figures import fig1_columns
-from analysis.steps import STEP_KEYS
+from analysis.steps import STEP_KEYS, aggregate_steps
 from tapcolumn import layout, tables
 from tapcolumn.errors import TapcolumnError
 
@@ -123,6 +125,37 @@ def _merged_frame(
     return merged.sort_values(order, kind="stable").reset_index(drop=True)
 
 
+def _averaged(steps: Path) -> int | None:
+    """How many taps a steps table's steps average (the largest ``n``; None when it is empty)."""
+    frame = tables.read_table(steps)
+    return int(frame["n"].max()) if "n" in frame and len(frame) else None
+
+
+def _check_averaging(dest: Path, run: Path) -> None:
+    stored_steps, run_steps = layout.table(dest, "steps"), layout.table(run, "steps")
+    if not stored_steps.exists():
+        return
+    mine, theirs = _averaged(stored_steps), _averaged(run_steps)
+    if None not in (mine, theirs) and mine != theirs:
+        raise TapcolumnError(
+            f"{run_steps}: its steps average {theirs} taps, {stored_steps}'s {mine}: rebuild one "
+            f"(`tapcolumn restep {dest} --taps-averaged {theirs}`, or the run's tables)"
+        )
+
+
+def restep(dest: Path, taps_averaged: int) -> int:
+    """Rebuild the stored copy's steps from its taps, each step's last ``taps_averaged`` taps
+    averaged (analysis.steps.aggregate_steps, as the tables rule does); the rows written."""
+    if taps_averaged < 1:
+        raise TapcolumnError(f"taps_averaged = {taps_averaged}: must be >= 1")
+    dest = Path(dest)
+    taps = tables.read_table(layout.table(dest, "taps"))
+    steps = aggregate_steps(taps, taps_averaged)
+    steps = steps.sort_values(list(STEP_KEYS), kind="stable").reset_index(drop=True)
+    tables.write_table_atomic(steps, layout.table(dest, "steps"), "steps")
+    return len(steps)
+
+
 def _merge_chain_files(old: Path, new: Path, out: Path, chains: Chains) -> None:
     """One partition file of chains (a row group each) from the stored file's chains that are
     not the piece's and the piece's file, in instance order; the piece's schema."""
@@ -178,6 +211,7 @@ def store_tables(
             f"{dest / ORIGIN}: the stored tables are {read_origin(dest)}, {run}'s are {origin}: "
             "one stored copy per engine and preset"
         )
+    _check_averaging(dest, run)
     new_parts = _partitions(run_taps)
     shares = {s: _text(layout.scene_config(run, s)) for s in set(new_parts.values())}
     missing = sorted(s for s, text in shares.items() if text is None)

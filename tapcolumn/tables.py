@@ -30,6 +30,7 @@ import pyarrow.parquet as pq
 
 from analysis import steps as step_stats
 from tapcolumn import columns, layout, protocol
+from tapcolumn import config as tc_config
 from tapcolumn.errors import TapcolumnError
 
 SORT_KEYS = ["protocol", "scene", "kind", "instance", "tap"]
@@ -173,7 +174,7 @@ def assemble(
     # engine time varies run to run; kept apart so taps.parquet is byte-identical on rerun
     timings = taps[TIMING_COLUMNS]
     taps = taps.drop(columns=["cpu_seconds"])
-    steps = step_stats.aggregate_steps(taps, config["protocol"]["taps_averaged"])
+    steps = step_stats.aggregate_steps(taps, tc_config.step_taps(config))
     return taps, steps, timings
 
 
@@ -298,7 +299,7 @@ def write_run_tables(
     scalars, listed = DatasetWriter(tmp["taps"], "taps"), DatasetWriter(tmp["lists"], "taps")
     timing_writer: pq.ParquetWriter | None = None
     per_chain, template, n_taps = [], None, 0
-    taps_averaged = config["protocol"]["taps_averaged"]
+    taps_averaged = tc_config.step_taps(config)
     try:
         for chain in chains:
             frame = read_chain(chain, config)

@@ -43,6 +43,15 @@ def run_check(tmp_path: Path, content: dict | str) -> subprocess.CompletedProces
         ({**GOOD, "material": {"restitution": 1.5}}, "material.restitution = 1.5", "<= 1"),
         ({**GOOD, "preset": "nosuch"}, "preset = 'nosuch'", "known:"),
         ({**GOOD, "protocol": {"taps_per_step": 5, "taps_averaged": 6}}, "taps_averaged", "<="),
+        (
+            {
+                **GOOD,
+                "protocol": {"taps_per_step": 3, "taps_averaged": 1},
+                "analysis": {"taps_averaged": 4},
+            },
+            "analysis.taps_averaged = 4",
+            "<= protocol.taps_per_step = 3",
+        ),
     ],
 )
 def test_bad_config_gives_one_line_naming_the_field(tmp_path, content, field, allowed):
@@ -229,3 +238,17 @@ def test_an_instance_is_the_same_chain_whatever_the_scenes_count(tmp_path):
     assert shares[2] == shares[25] and "instances" not in shares[2]["protocol"]
     with pytest.raises(TapcolumnError, match=r"^--instance = -1 is out of range: must be >= 0$"):
         chain.segment(tmp_path / "c2.yaml", name, "ramp", -1, 0)
+
+
+def test_the_steps_average_analysis_taps_averaged_else_the_protocols():
+    from tapcolumn import config as tc_config
+
+    def base() -> dict:
+        return {
+            "scenes": [{"H": 1.5, "mu": 0.5}],
+            "protocol": {"taps_per_step": 3, "taps_averaged": 1},
+        }
+
+    assert tc_config.step_taps(tc_config.validate(base())) == 1
+    analysed = {**base(), "analysis": {"taps_averaged": 2}}
+    assert tc_config.step_taps(tc_config.validate(analysed)) == 2

@@ -56,6 +56,7 @@ def fake_run(
     instances: tuple[int, ...] = (0, 1),
     share: str = "protocol: {seed: 1}",
     phi: float | None = None,
+    averaged: int = 1,
 ) -> Path:
     """results/<run>'s four tables for the given chains of each scene, as the tables rule lays
     them out, its config snapshot (engine, preset) and each scene's share of the config."""
@@ -81,7 +82,7 @@ def fake_run(
     listed.close()
     steps = taps.groupby(["scene", "H", "N", "mu", "instance"], as_index=False).phi.mean()
     steps = steps.rename(columns={"phi": "phi_mean"}).assign(
-        run="r", frictional=True, cycle=0, step=0, direction="down", gamma_nominal=5.0
+        run="r", frictional=True, cycle=0, step=0, direction="down", gamma_nominal=5.0, n=averaged
     )
     tables.write_table_atomic(steps, layout.table(root, "steps"), "steps")
     timings = taps[tables.TIMING_COLUMNS]
@@ -248,6 +249,34 @@ def test_a_run_without_tables_is_an_error_naming_it_and_leaves_the_copy(tmp_path
         stored.store_tables(tmp_path / "a", dest, restarts=[("H1.846_N24_mu0.5", "ramp", 0, 3)])
     assert tables.data_digest(layout.table(dest, "taps")) == before
     assert not dest.with_name(f".{dest.name}.tmp").exists()
+
+
+def test_a_piece_averaging_other_taps_is_refused_and_leaves_the_copy(tmp_path):
+    dest = tmp_path / "data"
+    stored.store_tables(fake_run(tmp_path / "a", {"H1.846_N24_mu0.5": (1.846, 24)}, 1), dest)
+    before = layout.table(dest, "steps").read_bytes()
+    other = fake_run(tmp_path / "b", {"H1.28_N17_mu0.5": (1.28, 17)}, 2, averaged=2)
+    with pytest.raises(TapcolumnError, match=r"b/steps.parquet: its steps average 2 taps, .*1"):
+        stored.store_tables(other, dest)
+    assert layout.table(dest, "steps").read_bytes() == before
+
+
+def test_restep_rebuilds_the_stored_steps_from_the_stored_taps(tmp_path):
+    """The committed reproduction's steps are its taps' (analysis.taps_averaged of
+    config/reproduction.yaml): rebuilt with that averaging they are the same file; with another
+    they average that many taps, and rebuilt back they are the committed file again."""
+    from tapcolumn import config as tc_config
+
+    averaged = tc_config.step_taps(tc_config.load(REPRODUCTION_CONFIG))
+    copy = tmp_path / "reproduction"
+    shutil.copytree(REPRODUCTION_DATA, copy)
+    committed = layout.table(REPRODUCTION_DATA, "steps").read_bytes()
+    stored.restep(copy, averaged)
+    assert layout.table(copy, "steps").read_bytes() == committed
+    stored.restep(copy, averaged + 1)
+    assert tables.read_table(layout.table(copy, "steps"))["n"].max() == averaged + 1
+    stored.restep(copy, averaged)
+    assert layout.table(copy, "steps").read_bytes() == committed
 
 
 def test_the_copy_records_its_engine_and_refuses_a_piece_of_another(tmp_path):

@@ -172,7 +172,7 @@ TRACE_FIGURES = {
 # when its job runs, by when the loop below has moved on to the last figure
 TRACE_FIGURE_ARGS = {
     "phi_trace": f"--steps {TABLES['steps']} --option taps_table={TABLES['taps']}"
-    f" --option taps_averaged={STUDY['protocol']['taps_averaged']}",
+    f" --option taps_averaged={tc_config.step_taps(STUDY)}",
     "cost_per_gamma": f"--option taps_table={TABLES['taps']}"
     f" --option timings={TABLES['timings']}",
 }

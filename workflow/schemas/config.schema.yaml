@@ -276,6 +276,11 @@ properties:
         type: string
         enum: [rigid, measured]
         default: rigid
+      taps_averaged:
+        description: "How many of a ramp step's last taps the steps table averages, when not protocol.taps_averaged (null, the default). An analysis choice: changing it rebuilds the tables and figures, no engine job. config/reproduction.yaml averages 2 of its 3 taps per step: a deterministic tap can lock a chain in a 2-cycle, which one kept tap samples at one phase (docs/reproduction.md)."
+        type: [integer, "null"]
+        minimum: 1
+        default: null
       fluctuations_pool:
         description: "How Fig. 6 pools the taps of a Gamma step: `cycles` (default) gives a point per branch, the mean over instances of each instance's cycle-pooled sigma_V^2 with the spread over instances as error bar; `all` gives a point per Gamma from every instance, cycle and branch pooled, with a jackknife error bar over instances (for designs with a few kept taps per step and many instances, config/reproduction.yaml)."
         type: string
