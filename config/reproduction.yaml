@@ -4,10 +4,10 @@
 # kept: about one independent sample of phi per instance, branch and cycle. The information is
 # in independent pours, so the instances are set per scene from the spread of phi over pours
 # (data/studies/paired_pours.csv at H = 1.846 and 1.28, data/studies/reproduction_spreads.md at
-# 1.48 and 1.78, LIGGGHTS accurate), then raised where the stored ramp's own spread asks for
-# more (the claims' "the design" row, 1.2x its count): 25 at H = 1.846, 20 and 17 (mu = 0.5,
-# 1e-5) at 1.78, 3 and 2 at 1.48 and 1.28 (tests/test_studies.py and tests/test_stored.py check
-# the counts meet both). Fig. 5's steady states come from pours too (200 x 7 taps),
+# 1.48 and 1.78, LIGGGHTS accurate), then, once a scene's stored ramp has 10 instances, set
+# by that ramp's own spread (the claims' "the design" row, about 1.2x the count it asks for):
+# 25 at H = 1.846, 14 and 11 (mu = 0.5, 1e-5) at 1.78, 3 and 2 at 1.48 and 1.28
+# (tests/test_studies.py and tests/test_instance_sizing.py check the counts meet them). Fig. 5's steady states come from pours too (200 x 7 taps),
 # which the chains cannot express yet: they are off here (config/histograms.yaml is the paper's
 # own 1000-tap chain). Totals: docs/reproduction.md, "The budget". The Box2D run of the same
 # design:
@@ -26,8 +26,8 @@ scenes:
   - {H: 1.28, mu: 1.0e-5, instances: 2}
   - {H: 1.48, mu: 0.5, instances: 3}
   - {H: 1.48, mu: 1.0e-5, instances: 2}
-  - {H: 1.78, mu: 0.5, instances: 20}
-  - {H: 1.78, mu: 1.0e-5, instances: 17}
+  - {H: 1.78, mu: 0.5, instances: 14}
+  - {H: 1.78, mu: 1.0e-5, instances: 11}
   - {H: 1.846, mu: 0.5, instances: 25}
   - {H: 1.846, mu: 1.0e-5, instances: 25}
 

@@ -27,7 +27,7 @@ from analysis import bowles_ashwin, pour_stats
 from analysis import studies as summaries
 from analysis.rigid_limit import stiffness_sweep
 from tapcolumn import config as cfg
-from tapcolumn import contact
+from tapcolumn import contact, tables
 from tapcolumn.studies import cache, run, spec, summarise, sweep
 from tapcolumn.studies.spec import StudyError
 from tapcolumn.studies.summarise import OUTPUTS
@@ -1259,8 +1259,14 @@ def test_reproduction_instances_meet_the_measured_pour_spreads():
         spreads[spreads.setting == "accurate"], instance_sizing.TARGET_SE, 2 * cycles
     )
     assert len(sizes) == 4
+    # a scene whose stored ramp has 10 instances is sized by that ramp's own spread instead
+    # (tests/test_instance_sizing.py)
+    stored_ramps = tables.read_table(DATA.parent / "reproduction" / "timings.parquet")
+    measured = stored_ramps.groupby("scene").instance.nunique()
     for size in sizes.itertuples():
         (scene,) = [
             s for s in config["scenes"] if s["H"] == size.H and math.isclose(s["mu"], size.mu)
         ]
-        assert scene["instances"] >= max(2, size.instances), scene
+        name = cfg.scene_name(size.H, size.N, size.mu)
+        if measured.get(name, 0) < 10:
+            assert scene["instances"] >= max(2, size.instances), scene
