@@ -219,11 +219,21 @@ def store_tables(
         raise TapcolumnError(
             f"{layout.scene_config(run, missing[0])}: no such scene config (run the workflow)"
         )
+    old_taps = layout.table(dest, "taps")
+    # a scene the copy holds without its share (stored before shares were kept) cannot be told
+    # same or different: replacing it would drop its stored chains, so it is refused
+    held = set(_partitions(old_taps).values())
+    unknown = sorted(s for s in shares if s in held and _text(_stored_share(dest, s)) is None)
+    if unknown:
+        raise TapcolumnError(
+            f"{_stored_share(dest, unknown[0])}: {unknown[0]} is stored without its share of the "
+            "config: write the share its chains were run with (`tapcolumn snapshot --scene`) "
+            "before storing a piece of it"
+        )
     # scenes the piece replaces whole (new to the copy, or stored with another share of the
     # config); of the others it replaces its own chains only
     replaced = {s for s, text in shares.items() if _text(_stored_share(dest, s)) != text}
     chains = _chains_of(run_taps)
-    old_taps = layout.table(dest, "taps")
     old_parts = {p: s for p, s in _partitions(old_taps).items() if s not in replaced}
     tmp = dest.with_name(f".{dest.name}.tmp")
     if tmp.exists():

@@ -251,6 +251,26 @@ def test_a_run_without_tables_is_an_error_naming_it_and_leaves_the_copy(tmp_path
     assert not dest.with_name(f".{dest.name}.tmp").exists()
 
 
+def test_a_scene_stored_without_its_share_is_refused_not_replaced(tmp_path):
+    """A copy made before scene shares were kept holds a scene without one: a new piece of it
+    could not be told same or different config, and replacing the scene would drop its
+    chains, so the store stops naming the share to write; with the share written it merges."""
+    dest = tmp_path / "data"
+    scene = {"H1.28_N17_mu0.5": (1.28, 17)}
+    stored.store_tables(fake_run(tmp_path / "a", scene, 1), dest)
+    share = dest / stored.SCENE_SHARES / "H1.28_N17_mu0.5.yaml"
+    text = share.read_text()
+    share.unlink()
+    before = tables.data_digest(layout.table(dest, "taps"))
+    piece = fake_run(tmp_path / "b", scene, 2, instances=(2,))
+    with pytest.raises(TapcolumnError, match=r"H1.28_N17_mu0.5.yaml: H1.28_N17_mu0.5 is stored "):
+        stored.store_tables(piece, dest)
+    assert tables.data_digest(layout.table(dest, "taps")) == before
+    share.write_text(text)
+    stored.store_tables(piece, dest)
+    assert stored.contents(dest).instances.tolist() == [3]
+
+
 def test_a_piece_averaging_other_taps_is_refused_and_leaves_the_copy(tmp_path):
     dest = tmp_path / "data"
     stored.store_tables(fake_run(tmp_path / "a", {"H1.846_N24_mu0.5": (1.846, 24)}, 1), dest)
