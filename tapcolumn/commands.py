@@ -420,6 +420,24 @@ def _restep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _setup_step_memory(p: argparse.ArgumentParser) -> None:
+    p.add_argument("data", type=Path, help="stored copy or results/<run> with taps.parquet")
+
+
+@command("step-memory", _setup_step_memory)
+def _step_memory(args: argparse.Namespace) -> int:
+    """Print what a ramp step's taps remember (the previous Gamma, a 2-cycle's phase)."""
+    from analysis import step_memory
+
+    path = layout.table(args.data, "taps")
+    if not path.is_dir():
+        raise TapcolumnError(f"{path}: no taps dataset there")
+    wanted = [*step_memory.COLUMNS]
+    taps = tables.read_taps(path, wanted, rows={"protocol": "ramp"})
+    sys.stdout.write(step_memory.memory_markdown(taps))
+    return 0
+
+
 def _setup_stored_contents(p: argparse.ArgumentParser) -> None:
     p.add_argument("data", type=Path, nargs="+", help="stored copies, e.g. data/reproduction")
 
