@@ -350,7 +350,8 @@ def _sigma_maximum(curve: pd.DataFrame) -> dict[str, object]:
     )
 
 
-def _sigma_vs_model(curve: pd.DataFrame) -> dict[str, object]:
+def _large_n_variance(curve: pd.DataFrame) -> Callable[[NDArray[np.float64]], NDArray]:
+    """The paper's model curve: N times the large-N sigma_V^2 per disk at the theta of phi."""
     H, N = float(curve.attrs["H"]), int(curve.attrs["N"])
 
     def model(phi: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -361,6 +362,35 @@ def _sigma_vs_model(curve: pd.DataFrame) -> dict[str, object]:
             N * np.asarray(ba.volume_variance_per_disk(np.clip(theta, 1e-12, 0.5 - 1e-12), H)),
             np.nan,
         )
+
+    return model
+
+
+def _exact_variance(curve: pd.DataFrame) -> Callable[[NDArray[np.float64]], NDArray]:
+    """The N-disk column's own Edwards ensemble: the exact canonical sigma_V^2 at the mean phi,
+    on the positive-compactivity branch (phi from phi_Smax to phi_max)."""
+    from analysis.ensemble_tests import exact_fluctuation_curve
+
+    exact = exact_fluctuation_curve(int(curve.attrs["N"]), float(curve.attrs["H"]), num=2001)
+    dense = exact[np.isfinite(exact.lam_chi) & (exact.lam_chi > 0)].sort_values("phi_mean")
+    lo, hi = float(dense.phi_mean.iloc[0]), float(dense.phi_mean.iloc[-1])
+
+    def model(phi: NDArray[np.float64]) -> NDArray[np.float64]:
+        phi = np.asarray(phi, float)
+        var = np.interp(phi, dense.phi_mean.to_numpy(), dense.V_var.to_numpy())
+        return np.where((phi > lo) & (phi < hi), var, np.nan)
+
+    return model
+
+
+def _variance_ratio(
+    curve: pd.DataFrame,
+    claim: str,
+    model: Callable[[NDArray[np.float64]], NDArray],
+    against: str,
+) -> dict[str, object]:
+    """Geometric mean over Gamma of the measured sigma_V^2 over a model's at the measured phi,
+    its error from the bootstrap draws; ``holds`` within two s.e. of 1."""
 
     def log_ratio(phi: NDArray[np.float64], var: NDArray[np.float64]) -> NDArray[np.float64]:
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -375,13 +405,26 @@ def _sigma_vs_model(curve: pd.DataFrame) -> dict[str, object]:
         error = float(np.nanstd(draws, ddof=1))
     return _row(
         curve,
-        "sigma_vs_model",
+        claim,
         value=value,
         error=error,
         reference=1.0,
         verdict=_agrees(value, 1.0, error),
-        detail="geometric mean over Gamma of measured sigma_V^2 over the large-N model's at the "
+        detail=f"geometric mean over Gamma of measured sigma_V^2 over {against} at the "
         "measured phi",
+    )
+
+
+def _sigma_vs_model(curve: pd.DataFrame) -> dict[str, object]:
+    return _variance_ratio(curve, "sigma_vs_model", _large_n_variance(curve), "the large-N model's")
+
+
+def _sigma_vs_exact(curve: pd.DataFrame) -> dict[str, object]:
+    return _variance_ratio(
+        curve,
+        "sigma_vs_exact",
+        _exact_variance(curve),
+        f"the exact canonical ensemble's of N = {int(curve.attrs['N'])} disks",
     )
 
 
@@ -582,6 +625,7 @@ SCENE_CLAIMS: tuple[
     (_sigma_maximum, lambda a: bool(a["frictional"])),
     (_sigma_same_phi, lambda a: bool(a["frictional"])),
     (_sigma_vs_model, lambda a: not a["frictional"]),
+    (_sigma_vs_exact, lambda a: not a["frictional"]),
     (_sigma_peak, lambda a: not a["frictional"] and float(a["H"]) < 1.3),
 )
 
@@ -618,6 +662,7 @@ CLAIM_TEXT = {
     "sigma_maximum": "frictional sigma_V^2 has a maximum against phi (peak excess, sigma^4)",
     "sigma_same_phi": "frictional sigma_V^2 differs at the same phi (chi^2 per pair of Gammas)",
     "sigma_vs_model": "frictionless sigma_V^2 is near the model's curve (ratio)",
+    "sigma_vs_exact": "frictionless sigma_V^2 is near the N-disk canonical ensemble's (ratio)",
     "sigma_peak_phi": "H = 1.28 frictionless sigma_V^2 peaks near phi = 0.633 (phi of the peak)",
     "friction_lowest": "friction gives the lowest phi (frictional - frictionless lowest)",
     "friction_highest": "friction gives the highest phi (frictional - frictionless highest)",

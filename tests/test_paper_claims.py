@@ -293,3 +293,44 @@ def test_a_first_cycle_looser_than_the_last_is_told_and_branches_still_agree():
     cycles = claim(table, "cycles_agree")
     assert cycles.verdict == "differs" and abs(cycles.value + 0.005) <= 2.0 * cycles.error
     assert claim(table, "branches_agree").verdict == "holds"
+
+
+def canonical_steps(H: float, N: int, lam_by_gamma, samples: int, seed: int = 5) -> pd.DataFrame:
+    """Frictionless one-tap samples drawn from the exact N-disk canonical ensemble at each
+    Gamma's lam_chi: a column that is an Edwards ensemble, state by state."""
+    rng = np.random.default_rng(seed)
+    states = ba.allowed_states(N, H)
+    rows = []
+    for gamma in GAMMAS:
+        p = ba.canonical_pmf(N, H, lam_by_gamma(gamma))
+        for k, i in enumerate(rng.choice(len(states), size=samples, p=p)):
+            rows.append(
+                {
+                    "scene": f"H{H}_N{N}_mu1e-05",
+                    "H": H,
+                    "N": N,
+                    "mu": 1e-5,
+                    "frictional": False,
+                    "instance": k // 4,
+                    "cycle": (k // 2) % 2,
+                    "direction": "down" if k % 2 == 0 else "up",
+                    "gamma_nominal": float(gamma),
+                    "n": 1,
+                    "phi_mean": float(states.phi.iloc[i]),
+                    "V_mean": float(states.V.iloc[i]),
+                    "V_var": math.nan,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def test_a_canonical_column_meets_the_exact_ensemble_not_the_large_n_curve():
+    """Samples drawn from the N = 24 canonical ensemble (lam_chi 0.3-0.6 over Gamma): their
+    sigma_V^2 is the exact ensemble's within 2 s.e., and measurably below the large-N curve's
+    at the same phi (the finite-N ensemble fluctuates less)."""
+    steps = canonical_steps(1.846, 24, lambda g: 0.3 + 0.3 * g / 20.0, samples=400)
+    table = claims_table(steps, lattice_taps(1.846, 24, 1e-5, 0))
+    exact, large_n = claim(table, "sigma_vs_exact"), claim(table, "sigma_vs_model")
+    assert exact.verdict == "holds" and abs(exact.value - 1.0) <= 2.0 * exact.error
+    assert 0.0 < exact.error < 0.05
+    assert large_n.verdict == "differs" and large_n.value < 0.9
