@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+import yaml
 
 from tapcolumn import config as cfg
 from tapcolumn import layout, tables
@@ -183,19 +184,24 @@ def planned_segments(workdir: Path, config: Path, *args: str) -> list[str]:
 
 def test_a_piece_of_the_reproduction_plans_only_its_widths_segments(tmp_path):
     """only_widths=1.28 plans the H = 1.28 chains of config/reproduction.yaml, every segment of
-    them and nothing else: 2 scenes x 2 instances x 16 segments; only_mu narrows it further."""
+    them and nothing else: its 2 scenes' instances x 16 segments; only_mu narrows it further."""
     reproduction = REPO / "config" / "reproduction.yaml"
+    instances = {
+        (s["H"], s["mu"]): s["instances"]
+        for s in yaml.safe_load(reproduction.read_text())["scenes"]
+    }
     jobs = planned_segments(tmp_path, reproduction, "tables", "--config", "only_widths=1.28")
-    assert len(jobs) == 2 * 2 * 16, len(jobs)
+    assert len(jobs) == (instances[1.28, 0.5] + instances[1.28, 1e-5]) * 16, len(jobs)
     assert all("scene=H1.28_N17_mu" in j for j in jobs), jobs
     bad = snakemake(tmp_path, "-n", "--config", "only_widths=1.5", config=reproduction, check=False)
     assert bad.returncode != 0
     assert "only_widths=1.5: no scene of the config has that H" in bad.stdout + bad.stderr
-    # one friction of one width: that scene's 20 chains (instances) only, as the whole study's
+    # one friction of one width: that scene's chains (instances) only, as the whole study's
     jobs = planned_segments(
         tmp_path, reproduction, "tables", "--config", "only_widths=1.78", "only_mu=0.5"
     )
-    assert len(jobs) == 20 * 16 and all("scene=H1.78_N22_mu0.5," in j for j in jobs), jobs[:3]
+    assert len(jobs) == instances[1.78, 0.5] * 16, len(jobs)
+    assert all("scene=H1.78_N22_mu0.5," in j for j in jobs), jobs[:3]
     # a piece of its instances (a session's share of a long scene): those chains only
     jobs = planned_segments(
         tmp_path,
