@@ -483,6 +483,26 @@ def _docs_tables(args: argparse.Namespace) -> int:
     return 0
 
 
+def _setup_remaining(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--config", type=Path, default=Path("config/reproduction.yaml"), help="the study's config"
+    )
+
+
+@command("remaining", _setup_remaining)
+def _remaining(args: argparse.Namespace) -> int:
+    """Print what the reproduction has left to run: per stored copy and scene, the instances,
+    the stored ramp's need, the core-h left and the make commands (a markdown table)."""
+    from tapcolumn import remaining, reproduction_doc
+
+    if not args.config.is_file():
+        raise TapcolumnError(f"{args.config}: no such config")
+    claims = reproduction_doc.claims_columns(steady=None)
+    copies = {reproduction_doc.COPIES[name]: table for name, table in claims.items()}
+    sys.stdout.write(remaining.left_markdown(remaining.left_table(copies, args.config)))
+    return 0
+
+
 def _setup_claims(p: argparse.ArgumentParser) -> None:
     p.add_argument("--steps", type=Path, required=True, help="steps.parquet")
     p.add_argument("--taps", type=Path, required=True, help="taps.parquet (dataset or one file)")

@@ -81,3 +81,17 @@ def test_an_unstored_scene_is_left_whole_and_uncosted(tmp_path):
         "make reproduction-piece WIDTH=1.846 MU=0.5 INSTANCES=0-4 GROUP=2 ENGINE=box2d"
     ]
     assert "1 scene not costed yet" in remaining.left_markdown(table)
+
+
+def test_the_remaining_command_prints_the_table_for_the_stored_copies():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parent.parent
+    run = [sys.executable, "-m", "tapcolumn", "remaining"]
+    out = subprocess.run(run, cwd=repo, capture_output=True, text=True, check=True).stdout
+    assert out.startswith("| stored copy | scene | configured | stored |")
+    assert out.count("total |") == 2, out
+    bad = subprocess.run([*run, "--config", "nope.yaml"], cwd=repo, capture_output=True, text=True)
+    assert bad.returncode == 2 and "nope.yaml: no such config" in bad.stderr
