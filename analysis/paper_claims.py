@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import warnings
+import zlib
 from collections.abc import Callable, Iterator
 
 import numpy as np
@@ -118,10 +119,12 @@ def paired_differences(scene: pd.DataFrame, by: str, first: object, second: obje
 
 def scene_curves(samples: pd.DataFrame) -> dict[str, pd.DataFrame]:
     """Per scene: its curve (gamma, phi, phi_sem, V_var, count) with bootstrap draws as arrays
-    in ``.attrs['phi_draws']`` and ``.attrs['var_draws']`` (BOOTSTRAP x Gamma)."""
-    rng = np.random.default_rng(SEED)
+    in ``.attrs['phi_draws']`` and ``.attrs['var_draws']`` (BOOTSTRAP x Gamma). Each scene's
+    draws come from a generator seeded by SEED and its name, so a scene's errors depend on its
+    own samples only, not on which other scenes a table holds."""
     curves = {}
     for name, scene in samples.groupby("scene", sort=True):
+        rng = np.random.default_rng([SEED, zlib.crc32(str(name).encode())])
         rows = list(_curve_draws(scene, rng))
         curve = pd.DataFrame([r[:4] for r in rows], columns=["gamma", "phi", "phi_sem", "V_var"])
         curve["count"] = scene.groupby("gamma_nominal", sort=True).size().to_numpy()

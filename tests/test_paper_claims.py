@@ -334,3 +334,15 @@ def test_a_canonical_column_meets_the_exact_ensemble_not_the_large_n_curve():
     assert exact.verdict == "holds" and abs(exact.value - 1.0) <= 2.0 * exact.error
     assert 0.0 < exact.error < 0.05
     assert large_n.verdict == "differs" and large_n.value < 0.9
+
+
+def test_a_scenes_errors_do_not_depend_on_the_other_scenes_of_the_table():
+    """Adding a scene (here one sorted before it) leaves another scene's bootstrap errors as
+    they were: each scene draws from its own seeded generator."""
+    wide = ramp_steps(1.846, 24, 0.5, parabola(0.70, 7.0), noise=1e-3)
+    narrow = ramp_steps(1.28, 17, 0.5, lambda g: 0.633, noise=1e-3, seed=2)
+    alone = claims_table(wide, lattice_taps(1.846, 24, 1e-5, 0))
+    both = claims_table(pd.concat([narrow, wide]), lattice_taps(1.846, 24, 1e-5, 0))
+    for name in ("phi_minimum", "sigma_maximum"):
+        a, b = claim(alone, name, "H1.846_N24_mu0.5"), claim(both, name, "H1.846_N24_mu0.5")
+        assert (a.value, a.error) == (b.value, b.error), name
