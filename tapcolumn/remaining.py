@@ -42,9 +42,14 @@ def piece_command(h: float, mu: float, first: int, last: int, engine: str) -> st
     return f"make reproduction-piece WIDTH={h:g} MU={mu:g} INSTANCES={first}-{last}{group}{box2d}"
 
 
-def _stored_instances(copy: Path) -> dict[str, set[int]]:
+def _stored_chains(copy: Path) -> tuple[dict[str, set[int]], dict[str, float]]:
+    """Per stored scene: its instances and its engine CPU (core-hours), from one read of the
+    copy's timings (the table `stored.contents` sums too)."""
     timings = tables.read_table(layout.table(copy, "timings"))
-    return {str(s): set(g.instance.astype(int)) for s, g in timings.groupby("scene")}
+    groups = timings.groupby("scene")
+    instances = {str(s): set(g.instance.astype(int)) for s, g in groups}
+    hours = {str(s): float(h) / 3600.0 for s, h in groups.cpu_seconds.sum().items()}
+    return instances, hours
 
 
 def left_table(
@@ -55,8 +60,7 @@ def left_table(
     scenes = tc_config.load(config)["scenes"]
     rows = []
     for copy, table in claims.items():
-        have = _stored_instances(copy)
-        cost = stored.contents(copy).set_index("scene")
+        have, hours = _stored_chains(copy)
         engine = str(stored.read_origin(copy)["engine"])
         design = table[table["claim"] == "point_precision"].set_index("scene")
         for scene in scenes:
@@ -67,9 +71,7 @@ def left_table(
             if name in design.index and done and math.isfinite(design.at[name, "value"]):
                 row = design.loc[name]
                 need = instances_for_se(len(done), float(row.value), float(row.reference))
-            per_instance = (
-                float(cost.at[name, "core_hours"]) / len(done) if name in cost.index else math.nan
-            )
+            per_instance = hours[name] / len(done) if name in hours else math.nan
             rows.append(
                 {
                     "copy": str(copy),
