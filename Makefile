@@ -10,7 +10,7 @@ STAMP := $(VENV)/.installed
 # rules call `tapcolumn` and `snakemake` from the venv
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: run test test-quick figures paper docs-tables reproduction-piece lint format bench engine venv clean-results report
+.PHONY: run test test-quick figures paper docs-tables reproduction-piece study-piece lint format bench engine venv clean-results report
 
 $(STAMP): requirements.txt pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV) || { rm -rf $(VENV); \
@@ -92,6 +92,14 @@ reproduction-piece: venv engine
 	  $(TAPCOLUMN) store-tables --results results/$(PIECE_RUN) --data data/$(PIECE_RUN); \
 	  { set +x; } 2>/dev/null; \
 	done
+
+# the missing pours of a pour study of the design (STUDY=fig5_pours: Fig. 5's steady states),
+# then its tables copied to data/studies/ (`tapcolumn remaining` lists what is left); resumable:
+# every finished pour is cached, a stopped cell re-runs only its missing pours
+STUDY ?= fig5_pours
+study-piece: venv engine
+	$(SNAKEMAKE) $(STUDY) --profile workflow/profiles/default --cores $(CORES)
+	$(BIN)/python -m tapcolumn.studies store $(STUDY)
 
 # everything: engine, workflow and SLURM tests included (CI runs this via .ci/run)
 test: venv engine slurm-deps

@@ -1,7 +1,9 @@
 # The reproduction of issue 19, from the design of docs/reproduction.md: the eight scenes of the
 # paper on an annealed ramp Gamma 20 -> 1.25 -> 20 in steps of 1.25 (16 values per branch, the
-# bottom and top values tapped once per branch), 2 cycles, 3 taps per step of which the last is
-# kept: about one independent sample of phi per instance, branch and cycle. The information is
+# bottom and top values tapped once per branch), 2 cycles, 3 taps per step of which the steps
+# table averages the last two (analysis.taps_averaged; protocol.taps_averaged stays the 1 the
+# stored segments ran with): about one independent sample of phi per instance, branch and
+# cycle. The information is
 # in independent pours, so the instances are set per scene from the spread of phi over pours
 # (data/studies/paired_pours.csv at H = 1.846 and 1.28, data/studies/reproduction_spreads.md at
 # 1.48 and 1.78, LIGGGHTS accurate), then, once a scene's stored ramp has 10 instances, set

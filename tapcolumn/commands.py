@@ -492,14 +492,15 @@ def _setup_remaining(p: argparse.ArgumentParser) -> None:
 @command("remaining", _setup_remaining)
 def _remaining(args: argparse.Namespace) -> int:
     """Print what the reproduction has left to run: per stored copy and scene, the instances,
-    the stored ramp's need, the core-h left and the make commands (a markdown table)."""
+    the stored ramp's need, the core-h left and the make commands; the same per pour study
+    (Fig. 5's steady states, the spreads); and the budget, spent and left (markdown tables)."""
     from tapcolumn import remaining, reproduction_doc
 
     if not args.config.is_file():
         raise TapcolumnError(f"{args.config}: no such config")
     claims = reproduction_doc.claims_columns(steady=None)
     copies = {reproduction_doc.COPIES[name]: table for name, table in claims.items()}
-    sys.stdout.write(remaining.left_markdown(remaining.left_table(copies, args.config)))
+    sys.stdout.write("\n".join(remaining.plan_markdown(copies, args.config)))
     return 0
 
 

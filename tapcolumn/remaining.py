@@ -5,6 +5,11 @@ stored, the instances the stored ramp's own spread needs for the target s.e. (th
 design" row, analysis.instance_sizing.instances_for_se), the engine CPU of the missing ones at
 the stored cost per instance, and the `make reproduction-piece` commands that run them. It is
 one of docs/reproduction.md's generated tables, so the page's plan follows the stored data.
+
+The design's pour studies (config/studies.yaml: the spreads that sized the instances, Fig. 5's
+steady states) are planned the same way, per (setting, cell): the pours their plan asks for,
+those stored with the cell's physics, and the engine CPU of the missing ones at the stored cost
+per pour. The budget sums both: engine CPU spent on what is stored, and what is left.
 """
 
 from __future__ import annotations
@@ -18,8 +23,13 @@ import pandas as pd
 from analysis.instance_sizing import instances_for_se
 from tapcolumn import config as tc_config
 from tapcolumn import layout, stored, tables
+from tapcolumn.studies import cache, spec, summarise
 
 REPRODUCTION_CONFIG = Path("config/reproduction.yaml")
+STUDIES_CONFIG = Path("config/studies.yaml")
+STUDIES_DATA = Path("data/studies")
+DESIGN_STUDIES = ("reproduction_spreads", "fig5_pours")
+"""The reproduction's pour studies, in the order they ran (docs/reproduction.md)."""
 GROUP = 2
 """Instances a piece runs and stores at a time (`make reproduction-piece ... GROUP=2`)."""
 
@@ -115,3 +125,139 @@ def left_markdown(table: pd.DataFrame) -> str:
         note = f" + {unknown} scene{'s' if unknown > 1 else ''} not costed yet" if unknown else ""
         lines.append(f"| `{copy}` total | | | | | | {known.sum():.2f}{note} | |")
     return "\n".join(lines) + "\n"
+
+
+def study_command(study: str) -> str:
+    """The make command that runs a pour study's missing pours and stores its tables."""
+    return f"make study-piece STUDY={study}"
+
+
+def _stored_runs(study: str, data: Path) -> pd.DataFrame:
+    path = data / summarise.STORED[study]["runs.csv"]
+    if not path.is_file():
+        return pd.DataFrame(
+            columns=["setting", "cell", "fingerprint", "failure", "engine_cpu_seconds"]
+        )
+    return cache.read_runs(path, study)
+
+
+def study_left(
+    study: str, studies_config: Path = STUDIES_CONFIG, data: Path = STUDIES_DATA
+) -> pd.DataFrame:
+    """One row per (setting, cell) of a pour study: the pours its plan asks for (NaN for an
+    adaptive plan), those stored with the cell's physics (its fingerprint) and no failure, the
+    engine CPU spent on the cell's stored rows (failed pours included: they are its cost), that
+    per stored pour, and the core-hours of the missing pours at it."""
+    plan = spec.load(studies_config)[study]
+    runs = _stored_runs(study, data)
+    rows = []
+    for cell in plan.cells:
+        mine = runs[(runs.setting == cell.setting) & (runs.cell == cell.cell)]
+        good = int(((mine.fingerprint == cell.fingerprint()) & (mine.failure == "")).sum())
+        wanted = math.nan if cell.pours.count is None else int(cell.pours.count)
+        spent = float(mine.engine_cpu_seconds.sum()) / 3600.0
+        per_pour = spent / good if good else math.nan
+        missing = wanted - good  # NaN for an adaptive plan: not costed
+        rows.append(
+            {
+                "study": study,
+                "setting": cell.setting,
+                "engine": str(cell.knobs.get("engine", "liggghts")),
+                "cell": cell.cell,
+                "configured": wanted,
+                "stored": good,
+                "core_hours_spent": spent,
+                "core_hours_per_pour": per_pour,
+                "core_hours_left": 0.0 if missing <= 0 else missing * per_pour,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def _seconds(hours: float) -> str:
+    return "–" if math.isnan(hours) else f"{hours * 3600.0:.1f}"
+
+
+def _count(values: pd.Series) -> str:
+    low, high = values.min(), values.max()
+    return "–" if math.isnan(low) else f"{low:g}" if low == high else f"{low:g}–{high:g}"
+
+
+def study_markdown(table: pd.DataFrame) -> str:
+    """Per (study, setting): its cells, pours configured and stored per cell, core-h spent, per
+    pour and left, and the command for what is left ("done" otherwise)."""
+    lines = [
+        "| study | setting | cells | pours per cell | stored per cell | core-h spent | "
+        "engine s per pour | core-h left | to run |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for (study, setting), rows in table.groupby(["study", "setting"], sort=False):
+        left = float(rows.core_hours_left.sum(min_count=1))
+        per_pour = float(rows.core_hours_per_pour.mean())
+        todo = f"`{study_command(str(study))}`" if left > 0 or math.isnan(left) else "done"
+        lines.append(
+            f"| `{study}` | {setting} ({rows.engine.iloc[0]}) | {len(rows)} | "
+            f"{_count(rows.configured)} | {_count(rows.stored)} | "
+            f"{rows.core_hours_spent.sum():.2f} | {_seconds(per_pour)} | {_hours(left)} | {todo} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def budget_table(ramps: pd.DataFrame, studies: pd.DataFrame) -> pd.DataFrame:
+    """Engine CPU spent on what is stored and left to run, per stored ramp copy (``ramps``:
+    left_table) and per (study, setting) (``studies``: study_left), in core-hours."""
+    rows = []
+    for copy, group in ramps.groupby("copy", sort=False):
+        spent = float(stored.contents(Path(str(copy))).core_hours.sum())
+        rows.append(
+            {
+                "part": f"ramps, `{copy}` ({group.engine.iloc[0]})",
+                "spent": spent,
+                "left": float(group.core_hours_left.sum()),
+                "uncosted": int(group.core_hours_left.isna().sum()),
+            }
+        )
+    for (study, setting), group in studies.groupby(["study", "setting"], sort=False):
+        rows.append(
+            {
+                "part": f"`{study}`, {setting} ({group.engine.iloc[0]})",
+                "spent": float(group.core_hours_spent.sum()),
+                "left": float(group.core_hours_left.sum()),
+                "uncosted": int(group.core_hours_left.isna().sum()),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def budget_markdown(budget: pd.DataFrame, cores: int = 2) -> str:
+    """The budget as markdown with its total, and the wall hours left on ``cores`` cores."""
+    lines = [
+        "| part of the reproduction | engine CPU spent (core-h) | left (core-h) |",
+        "| --- | --- | --- |",
+    ]
+    for r in budget.itertuples():
+        note = f" + {r.uncosted} not costed yet" if r.uncosted else ""
+        lines.append(f"| {r.part} | {r.spent:.2f} | {r.left:.2f}{note} |")
+    spent, left = budget.spent.sum(), budget.left.sum()
+    lines.append(
+        f"| total | {spent:.2f} | {left:.2f} (about {left / cores:.1f} h on {cores} cores); "
+        f"in all {spent + left:.1f} |"
+    )
+    return "\n".join(lines) + "\n"
+
+
+def plan_markdown(
+    claims: Mapping[Path, pd.DataFrame],
+    config: Path = REPRODUCTION_CONFIG,
+    studies_config: Path = STUDIES_CONFIG,
+    data: Path = STUDIES_DATA,
+) -> list[str]:
+    """What is left of the ramps (per stored copy, ``claims`` as left_table takes them), of the
+    design's pour studies, and the budget of both: three markdown tables."""
+    ramps = left_table(claims, config)
+    studies = pd.concat([study_left(s, studies_config, data) for s in DESIGN_STUDIES])
+    return [
+        left_markdown(ramps),
+        study_markdown(studies),
+        budget_markdown(budget_table(ramps, studies)),
+    ]

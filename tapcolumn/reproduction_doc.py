@@ -1,8 +1,9 @@
 """docs/reproduction.md's generated tables: what the stored copies hold and the claims they give.
 
-Three tables of the reproduction's page are not written by hand: the stored scenes (instances,
-taps, engine CPU of every stored copy), what is left to run (tapcolumn.remaining) and the claims
-side by side (LIGGGHTS `accurate` and the paper's method, with Fig. 5's stored steady states).
+Five tables of the reproduction's page are not written by hand: the stored scenes (instances,
+taps, engine CPU of every stored copy), what is left to run of the ramps and of the pour studies
+and the budget they add up to (tapcolumn.remaining), and the claims side by side (LIGGGHTS
+`accurate` and the paper's method, with Fig. 5's stored steady states).
 `tapcolumn docs-tables` (`make docs-tables`) writes them into the page after a piece is stored;
 `--check` (and tests/test_stored.py) fails while the page shows numbers the stored data no
 longer gives.
@@ -49,10 +50,9 @@ def generated_tables(
 ) -> list[str]:
     """The page's generated tables (markdown, each ending in a newline), in page order."""
     claims = claims_columns(copies, steady)
-    left = remaining.left_table({copies[name]: table for name, table in claims.items()})
     return [
         stored.contents_markdown(copies.values()),
-        remaining.left_markdown(left),
+        *remaining.plan_markdown({copies[name]: table for name, table in claims.items()}),
         paper_claims.side_by_side_markdown(claims),
     ]
 

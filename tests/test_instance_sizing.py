@@ -14,6 +14,7 @@ import yaml
 from test_studies import synthetic_pours
 
 from analysis import instance_sizing
+from tapcolumn import stored
 from tapcolumn.claims import stored_claims
 from tapcolumn.studies import summarise
 
@@ -53,12 +54,15 @@ def test_the_reproduction_config_asks_for_what_its_stored_ramps_spread_needs():
     the config to its end meets the target s.e. at the spread measured so far."""
     config = yaml.safe_load((REPO / "config" / "reproduction.yaml").read_text())
     counts = {(s["H"], s["mu"]): s["instances"] for s in config["scenes"]}
-    claims = stored_claims(REPO / "data" / "reproduction")
+    copy = REPO / "data" / "reproduction"
+    claims = stored_claims(copy)
     rows = claims[claims.claim == "point_precision"].dropna(subset=["value"])
     assert len(rows) >= 7, rows
+    stored_instances = stored.contents(copy).set_index("scene").instances
     for row in rows.itertuples():
-        stored_instances = int(row.detail.split(", ")[1].split()[0])
-        needed = instance_sizing.instances_for_se(stored_instances, row.value, row.reference)
+        needed = instance_sizing.instances_for_se(
+            int(stored_instances[row.scene]), row.value, row.reference
+        )
         (count,) = [n for (h, mu), n in counts.items() if h == row.H and math.isclose(mu, row.mu)]
         assert count >= needed, (row.scene, count, needed)
 

@@ -405,17 +405,21 @@ def test_make_paper_reads_fig5s_steady_states_of_the_runs_own_engine(run, settin
 
 def test_docs_tables_are_the_stored_copies_tables():
     """docs/reproduction.md's stored-scenes table is `tapcolumn stored-contents` of the stored
-    copies as committed, its table of what is left follows from them and the config, and its
+    copies as committed, its tables of what is left and the budget follow from them, the pour
+    studies' stored runs and the configs, and its
     claims table is what `make paper` measures on them (their ramps and Fig. 5's stored steady
     states), side by side: no number of any is one the stored data no longer gives."""
     with pytest.MonkeyPatch.context() as mp:
         mp.chdir(REPO)
-        contents, left, claims_table = reproduction_doc.generated_tables()
+        tables = reproduction_doc.generated_tables()
         page = reproduction_doc.DOC.read_text()
+    contents, left, studies_left, budget, claims_table = tables
     assert contents.startswith("| stored copy | engine | scene |")
     assert left.startswith("| stored copy | scene | configured | stored |")
+    assert studies_left.startswith("| study | setting | cells | pours per cell |")
+    assert budget.startswith("| part of the reproduction | engine CPU spent (core-h) |")
     assert claims_table.startswith("| claim | scene | LIGGGHTS accurate | Box2D")
-    for table in (contents, left, claims_table):
+    for table in tables:
         assert table in page, f"stale {table[:40]!r}... in docs/reproduction.md: make docs-tables"
 
 
