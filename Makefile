@@ -95,9 +95,11 @@ reproduction-piece: venv engine
 
 # the missing pours of a pour study of the design (STUDY=fig5_pours: Fig. 5's steady states),
 # then its tables copied to data/studies/ (`tapcolumn remaining` lists what is left); resumable:
-# every finished pour is cached, a stopped cell re-runs only its missing pours
+# a cell's cache starts from the stored pours (a fresh clone re-runs none of them), every
+# finished pour is cached, a stopped cell re-runs only its missing pours
 STUDY ?= fig5_pours
 study-piece: venv engine
+	$(BIN)/python -m tapcolumn.studies seed-cache $(STUDY)
 	$(SNAKEMAKE) $(STUDY) --profile workflow/profiles/default --cores $(CORES)
 	$(BIN)/python -m tapcolumn.studies store $(STUDY)
 

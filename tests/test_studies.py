@@ -886,6 +886,55 @@ def test_resume_reruns_nothing_and_a_rerun_pour_is_the_same_packing(smoke_study)
     assert "1 pours to run (1 cached)" in second_log.with_suffix(".log").read_text()
 
 
+@pytest.mark.workflow
+@pytest.mark.engine
+def test_a_cache_started_from_the_stored_runs_reruns_no_stored_pour(smoke_study):
+    """A fresh clone has the stored runs table, not the cache: `seed-cache` (cache.seed) starts
+    each cell's cache from it, and the study then runs no engine for a pour the table holds."""
+    files = cache_files(smoke_study)
+    runs = smoke_study / "stored_runs.csv"
+    runs.write_bytes((smoke_study / STUDY / "runs.csv").read_bytes())
+    before = [cache.read_table(f) for f in files]
+    (smoke_study / STUDY / "runs.csv").unlink()  # a fresh clone: no cache, no cell outputs
+    for path in (smoke_study / STUDY).glob("paired_pours*"):
+        path.unlink()
+    for f in files:
+        f.unlink()
+        (smoke_study / STUDY / "cells" / f.parent.name / f"{f.stem}.parquet").unlink()
+        cell_spec = spec.read_cell(smoke_study / STUDY / "specs" / f.parent.name / f"{f.stem}.json")
+        assert cache.seed(f, cell_spec, runs) == (2, 0)
+        assert cache.seed(f, cell_spec, runs) == (0, 0)  # a cache it has is kept
+    snakemake(smoke_study)
+    for f, old in zip(files, before, strict=True):
+        log = (smoke_study / STUDY / "logs" / f.parent.name / f.name).with_suffix(".log")
+        assert "complete, 2 pours (0 run now)" in log.read_text()
+        pd.testing.assert_frame_equal(cache.read_table(f), old, check_dtype=False)
+
+
+def test_a_seeded_cache_keeps_only_the_cells_own_physics_and_reads_back_exactly(tmp_path):
+    """Fig. 5's stored LIGGGHTS pours as a fresh clone's cache: every value of the cell's rows
+    as stored, a stored row of other physics left out (the cache would refuse it)."""
+    stored = pd.read_csv(REPO / "data" / "studies" / "fig5_pours_runs.csv", dtype=str)
+    c = spec.load(REPO / "config" / "studies.yaml")["fig5_pours"].cell(
+        "accurate", "H1.846_mu1e-05_G5.1"
+    )
+    mine = (stored.setting == c.setting) & (stored.cell == c.cell)
+    assert mine.sum() >= 80
+    stored.loc[mine[mine].index[0], "fingerprint"] = "0123456789abcdef"
+    runs = tmp_path / "runs.csv"
+    stored.to_csv(runs, index=False)
+    path = tmp_path / "cache" / "cell.csv"
+    assert cache.seed(path, c, runs) == (mine.sum() - 1, 1)
+    back = cache.read_rows(path, c)
+    expect = pd.read_csv(runs)
+    expect = expect[(expect.setting == c.setting) & (expect.cell == c.cell)].iloc[1:]
+    for col in ("seed", "phi_rigid_mean", "V_rigid_m2", "engine_cpu_seconds"):
+        assert back[col].tolist() == expect[col].tolist(), col
+    assert back.V_rigid_taps.tolist() == expect.V_rigid_taps.tolist()
+    with pytest.raises(StudyError, match="nope.csv: not a readable runs table"):
+        cache.seed(tmp_path / "other.csv", c, tmp_path / "nope.csv")
+
+
 def tiny_studies() -> dict:
     """Every study target at a size of seconds (N = 6-12, 1-2 pours, 2-5 taps, Gamma <= 3)."""
     small = {"gamma_max": 5.0, "defaults": {"N": 8, "disk_mass": 1.0}}

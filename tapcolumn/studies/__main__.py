@@ -80,6 +80,26 @@ def _import_legacy(args: argparse.Namespace) -> int:
     return 0
 
 
+def _seed_cache(args: argparse.Namespace) -> int:
+    """Start each cell's cache that has none from the study's stored runs (data/studies/)."""
+    study = spec.load(args.config)[args.study]
+    if args.runs is None:
+        if args.study not in summarise.STORED:
+            raise spec.StudyError(f"study {args.study!r} stores no runs table: give --runs")
+        args.runs = summarise.DATA_DIR / summarise.STORED[args.study]["runs.csv"]
+    if not args.runs.is_file():
+        print(f"{args.runs}: nothing stored yet; every pour runs", file=sys.stderr)
+        return 0
+    written = other = 0
+    for c in study.cells:
+        path = args.root / spec.study_dir(study.name) / "cache" / c.setting / f"{c.cell}.csv"
+        rows, skipped = cache.seed(path, c, args.runs)
+        written, other = written + rows, other + skipped
+    note = f" ({other} of other physics left out)" if other else ""
+    print(f"{written} stored pours seeded into {spec.study_dir(study.name)}/cache{note}")
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m tapcolumn.studies", description=__doc__)
     sub = ap.add_subparsers(dest="command", required=True)
@@ -116,6 +136,14 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--results", type=Path, default=Path(spec.STUDIES_DIR))
     p.add_argument("--data", type=Path, default=summarise.DATA_DIR)
     p.set_defaults(func=_store)
+    p = sub.add_parser(
+        "seed-cache", help="start the cells' caches that have none from the stored runs"
+    )
+    p.add_argument("study")
+    p.add_argument("--runs", type=Path, help="default: the study's table in data/studies/")
+    p.add_argument("--config", type=Path, default=spec.DEFAULT_PATH)
+    p.add_argument("--root", type=Path, default=Path("."))
+    p.set_defaults(func=_seed_cache)
     p = sub.add_parser("import-legacy", help="seed a study's cache with stored runs")
     p.add_argument("study")
     p.add_argument("runs", type=Path)

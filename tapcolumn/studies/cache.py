@@ -179,6 +179,50 @@ def append_row(path: Path, row: Mapping[str, Any]) -> None:
         os.fsync(fh.fileno())
 
 
+def seed(path: Path, spec: CellSpec, stored: Path) -> tuple[int, int]:
+    """Start the cache of spec's (setting, cell) at `path` from a stored runs table (data/
+    studies/), so a study run on a fresh clone runs only the pours the stored table lacks: the
+    cell's rows made with its physics (fingerprint), in seed order, every value as stored
+    (pandas 3 reads a float's shortest repr back exactly). A cell that has a cache keeps it (its
+    pours are the stored ones or more). Returns the rows written and the cell's stored rows
+    left out for another fingerprint."""
+    if path.is_file() and path.stat().st_size > 0:
+        return 0, 0
+    try:
+        runs = pd.read_csv(
+            stored,
+            dtype={c: str for c in TEXT},
+            keep_default_na=False,
+            na_values=[""],
+        )
+    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+        raise StudyError(f"{stored}: not a readable runs table ({type(exc).__name__})") from None
+    missing = sorted(set(KEYS) - set(runs.columns))
+    if missing:
+        raise StudyError(f"{stored}: not a runs table (no column {', '.join(missing)})")
+    mine = runs[(runs.setting == spec.setting) & (runs.cell == spec.cell)]
+    own = mine[mine.fingerprint == spec.fingerprint()].sort_values("seed", kind="stable")
+    if own.empty:
+        return 0, len(mine)
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    for row in own.reindex(columns=COLUMNS).to_dict("records"):
+        writer.writerow([_cell(_plain(row[c])) for c in COLUMNS])
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".seeding")
+    with open(tmp, "w") as fh:
+        fh.write(_header() + buf.getvalue())
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+    return len(own), len(mine) - len(own)
+
+
+def _plain(value: Any) -> Any:
+    """A table cell as the cache writes it: numpy scalars as Python's (repr, not numpy's)."""
+    return value.item() if hasattr(value, "item") else value
+
+
 def read_table(path: Path) -> pd.DataFrame:
     """A cache or runs CSV as a table (text columns as text, empty failures as "")."""
     table = pd.read_csv(path, dtype={c: str for c in TEXT}, keep_default_na=False, na_values=[""])
