@@ -30,6 +30,7 @@ from analysis import bowles_ashwin as ba
 from analysis.instance_sizing import instances_for_se, target_se
 from analysis.pour_canonical import FRICTIONLESS_MU
 from analysis.scaling import locate_minimum
+from analysis.sign_flip import sign_flip_max_z
 from analysis.steps import pooled_moments
 
 CLAIM_COLUMNS = (
@@ -231,6 +232,45 @@ def _cycles_agree(curve: pd.DataFrame) -> dict[str, object]:
     """The same for the repetitions: the first cycle (its down branch starts from the pour)
     minus the last, a sample per (instance, direction)."""
     return _offset(curve, "cycles_agree", "cycle_differences", ["instance", "direction"])
+
+
+def _each_gamma(curve: pd.DataFrame, claim: str, attr: str, unit: list[str]) -> dict[str, object]:
+    """The paired differences ``curve.attrs[attr]`` at every Gamma at once: the largest |z| over
+    Gamma against its 95 % value under sign flips of whole ``unit`` vectors (analysis.sign_flip:
+    a chain's Gamma steps stay correlated). ``undecided`` when the units are too few for any
+    flip pattern to reach the significance level."""
+    d = curve.attrs[attr]
+    if d.empty:
+        return _row(curve, claim, detail="nothing to pair")
+    wide = d.pivot_table(index=unit, columns="gamma_nominal", values="d", aggfunc="mean")
+    seed = zlib.crc32(f"{curve.attrs['scene']} {claim}".encode())
+    test = sign_flip_max_z(wide.to_numpy(float), seed=seed)
+    at = wide.iloc[:, test.at].dropna()
+    if test.smallest_p > SIGNIFICANCE:
+        verdict = "undecided"
+    else:
+        verdict = "differs" if test.p_value < SIGNIFICANCE else "holds"
+    se = at.std(ddof=1) / math.sqrt(len(at)) if len(at) > 1 else math.nan
+    return _row(
+        curve,
+        claim,
+        value=test.max_z,
+        reference=test.critical,
+        verdict=verdict,
+        detail=f"{test.units} samples; largest |z| at Gamma {wide.columns[test.at]:g}: "
+        f"{at.mean():+.4f} +- {se:.4f}; sign-flip p = {test.p_value:.2g} "
+        f"(smallest possible {test.smallest_p:.2g})",
+    )
+
+
+def _branches_agree_each(curve: pd.DataFrame) -> dict[str, object]:
+    """The branches at every Gamma, not only on average (a local hysteresis the mean hides)."""
+    return _each_gamma(curve, "branches_agree_each", "branch_differences", ["instance", "cycle"])
+
+
+def _cycles_agree_each(curve: pd.DataFrame) -> dict[str, object]:
+    """The cycles at every Gamma (the first branch's compaction where it happens)."""
+    return _each_gamma(curve, "cycles_agree_each", "cycle_differences", ["instance", "direction"])
 
 
 def _narrow_range(curve: pd.DataFrame) -> dict[str, object]:
@@ -622,6 +662,8 @@ SCENE_CLAIMS: tuple[
     (_precision, lambda a: True),
     (_branches_agree, lambda a: True),
     (_cycles_agree, lambda a: True),
+    (_branches_agree_each, lambda a: True),
+    (_cycles_agree_each, lambda a: True),
     (_narrow_range, lambda a: True),
     (_minimum, lambda a: True),
     (_below_smax, lambda a: True),
@@ -657,6 +699,10 @@ CLAIM_TEXT = {
     "(mean down - up)",
     "cycles_agree": "the annealed ramp gives one phi per Gamma: its repetitions agree "
     "(mean first - last cycle)",
+    "branches_agree_each": "the annealed ramp gives one phi per Gamma: its branches agree at "
+    "every Gamma (largest |z| of down - up, its 95 % sign-flip value)",
+    "cycles_agree_each": "the annealed ramp gives one phi per Gamma: its repetitions agree at "
+    "every Gamma (largest |z| of first - last cycle, its 95 % sign-flip value)",
     "discrete_volumes": "frictionless V takes only the model's discrete values (share of taps)",
     "narrow_range": "tapping's phi range is much narrower than the model's (range, model's)",
     "phi_minimum": "phi(Gamma) has a minimum (its Gamma)",

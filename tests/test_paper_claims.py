@@ -346,3 +346,26 @@ def test_a_scenes_errors_do_not_depend_on_the_other_scenes_of_the_table():
     for name in ("phi_minimum", "sigma_maximum"):
         a, b = claim(alone, name, "H1.846_N24_mu0.5"), claim(both, name, "H1.846_N24_mu0.5")
         assert (a.value, a.error) == (b.value, b.error), name
+
+
+def test_one_gammas_hysteresis_is_told_at_every_gamma_where_the_mean_hides_it():
+    """The down branch 0.004 denser at one Gamma only, noise 1e-3, 10 chains x 2 cycles: the
+    mean down - up over 16 Gammas (0.00025) stays within its error, the every-Gamma test finds
+    the Gamma; without the offset it holds, and with too few chains it cannot decide."""
+    steps = ramp_steps(1.846, 24, 0.5, lambda g: 0.70, noise=1e-3, samples=40)
+    local = (steps.direction == "down") & (steps.gamma_nominal == GAMMAS[5])
+    clean = claims_table(steps, lattice_taps(1.846, 24, 1e-5, 0))
+    assert claim(clean, "branches_agree_each").verdict == "holds"
+    steps.loc[local, "phi_mean"] += 0.004
+    table = claims_table(steps, lattice_taps(1.846, 24, 1e-5, 0))
+    assert claim(table, "branches_agree").verdict == "holds"
+    each = claim(table, "branches_agree_each")
+    assert each.verdict == "differs" and each.value > each.reference
+    assert each.detail.startswith(f"20 samples; largest |z| at Gamma {GAMMAS[5]:g}: ")
+    found = float(each.detail.split(": ")[1].split()[0])
+    assert abs(found - 0.004) <= 3 * math.sqrt(2) * 1e-3 / math.sqrt(20)  # 3 s.e.
+    assert claim(table, "cycles_agree_each").verdict == "holds"  # both cycles carry it
+    few = ramp_steps(1.846, 24, 0.5, lambda g: 0.70, noise=1e-3, samples=8)
+    few.loc[(few.direction == "down") & (few.gamma_nominal == GAMMAS[5]), "phi_mean"] += 0.004
+    row = claim(claims_table(few, lattice_taps(1.846, 24, 1e-5, 0)), "branches_agree_each")
+    assert row.verdict == "undecided" and "smallest possible 0.12" in row.detail
