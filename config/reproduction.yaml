@@ -9,9 +9,11 @@
 # 1.48 and 1.78, LIGGGHTS accurate), then, once a scene's stored ramp has 10 instances, set
 # by that ramp's own spread (the claims' "the design" row, about 1.2x the count it asks for):
 # 25 at H = 1.846, 14 and 11 (mu = 0.5, 1e-5) at 1.78, 3 and 2 at 1.48 and 1.28
-# (tests/test_studies.py and tests/test_instance_sizing.py check the counts meet them). Fig. 5's steady states come from pours too (200 x 7 taps),
-# which the chains cannot express yet: they are off here (config/histograms.yaml is the paper's
-# own 1000-tap chain). Totals: docs/reproduction.md, "The budget". The Box2D run of the same
+# (tests/test_studies.py and tests/test_instance_sizing.py check the counts meet them). Box2D's
+# spread differs (its frictional columns keep compacting through the first cycle), so its run
+# has counts of its own where its stored ramps ask for more (engine_instances, the same 1.2x).
+# Fig. 5's steady states come from pours too (200 x 7 taps), which the chains cannot express
+# yet: they are off here (config/histograms.yaml is the paper's own 1000-tap chain). Totals: docs/reproduction.md, "The budget". The Box2D run of the same
 # design:
 #   snakemake --configfile config/reproduction.yaml --config engine=box2d run=reproduction_box2d
 run: reproduction
@@ -28,9 +30,9 @@ scenes:
   - {H: 1.28, mu: 1.0e-5, instances: 2}
   - {H: 1.48, mu: 0.5, instances: 3}
   - {H: 1.48, mu: 1.0e-5, instances: 2}
-  - {H: 1.78, mu: 0.5, instances: 14}
-  - {H: 1.78, mu: 1.0e-5, instances: 11}
-  - {H: 1.846, mu: 0.5, instances: 25}
+  - {H: 1.78, mu: 0.5, instances: 14, engine_instances: {box2d: 20}}
+  - {H: 1.78, mu: 1.0e-5, instances: 11, engine_instances: {box2d: 16}}
+  - {H: 1.846, mu: 0.5, instances: 25, engine_instances: {box2d: 52}}
   - {H: 1.846, mu: 1.0e-5, instances: 25}
 
 protocol:

@@ -311,7 +311,9 @@ def scene_share(filled: dict[str, Any], name: str) -> dict[str, Any]:
     # how many instances a scene has is the workflow's business: instance k is the same chain
     # whatever the count, so adding instances adds chains and re-runs none
     share["protocol"].pop("instances", None)
-    share["scenes"] = [{k: v for k, v in scene.items() if k != "instances"}]
+    share["scenes"] = [
+        {k: v for k, v in scene.items() if k not in ("instances", "engine_instances")}
+    ]
     share["presets"] = {preset: study["presets"][preset]}
     share["steady"]["widths"] = [w for w in filled["steady"]["widths"] if round(w, 6) == width]
     return share

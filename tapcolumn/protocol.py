@@ -94,9 +94,12 @@ def chain_kinds(config: dict[str, Any], scene: dict[str, Any]) -> list[str]:
 
 
 def instances(config: dict[str, Any], scene: dict[str, Any]) -> int:
-    """Independent chains of each kind of a scene: its own `instances`, else protocol.instances."""
+    """Independent chains of each kind of a scene: its `engine_instances` for the run's engine,
+    else its own `instances`, else protocol.instances."""
+    by_engine = scene.get("engine_instances", {})
+    count = by_engine.get(config.get("engine", "liggghts"), scene.get("instances"))
     # int(): the schema's integer admits 2.0, which range() does not
-    return int(scene.get("instances", config["protocol"]["instances"]))
+    return int(config["protocol"]["instances"] if count is None else count)
 
 
 def chain_seed(base: int, scene_name: str, instance: int, kind: str) -> int:

@@ -22,7 +22,7 @@ import pandas as pd
 
 from analysis.instance_sizing import instances_for_se
 from tapcolumn import config as tc_config
-from tapcolumn import layout, stored, tables
+from tapcolumn import layout, protocol, stored, tables
 from tapcolumn.studies import cache, spec, summarise
 
 REPRODUCTION_CONFIG = Path("config/reproduction.yaml")
@@ -67,14 +67,15 @@ def left_table(
 ) -> pd.DataFrame:
     """One row per (stored copy, configured scene); ``claims`` maps each copy to its claims
     table (tapcolumn.claims.stored_claims), whose "the design" rows give the ramp's need."""
-    scenes = tc_config.load(config)["scenes"]
+    study = tc_config.load(config)
     rows = []
     for copy, table in claims.items():
         have, hours = _stored_chains(copy)
         engine = str(stored.read_origin(copy)["engine"])
         design = table[table["claim"] == "point_precision"].set_index("scene")
-        for scene in scenes:
-            name, wanted = scene["name"], int(scene["instances"])
+        for scene in study["scenes"]:
+            name = scene["name"]
+            wanted = protocol.instances({**study, "engine": engine}, scene)
             done = have.get(name, set())
             missing = sorted(set(range(wanted)) - done)
             need = math.nan

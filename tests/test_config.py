@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import subprocess
 import sys
 from pathlib import Path
@@ -183,6 +184,24 @@ def test_scene_instances_override_the_protocols_for_that_scene_only():
         f"chains/{wide}/ramp/i0",
         f"chains/{wide}/ramp/i1",
     ]
+
+
+def test_engine_instances_set_one_engines_count_and_no_scenes_physics():
+    """A scene's engine_instances count for a run of that engine only; its share of the config
+    (what its segments depend on) is the same whatever either count, so no segment re-runs."""
+    scene = {**SCENES_2[0], "instances": 3, "engine_instances": {"box2d": 5}}
+    counts = {}
+    shares = {}
+    for engine in ("liggghts", "box2d"):
+        raw = {"engine": engine, "scenes": [scene], "protocol": SMALL_PROTOCOL}
+        study = cfg.validate(copy.deepcopy(raw))
+        counts[engine] = [c.instance for c in layout.chains(study)]
+        name = study["scenes"][0]["name"]
+        bare = {**raw, "scenes": [SCENES_2[0]]}
+        shares[engine] = [cfg.scene_share(cfg.snapshot(r), name) for r in (raw, bare)]
+    assert counts == {"liggghts": [0, 1, 2], "box2d": [0, 1, 2, 3, 4]}
+    for with_counts, without in shares.values():
+        assert cfg.dump(with_counts) == cfg.dump(without)
 
 
 @pytest.mark.parametrize("name", ["config.yaml", "config/paper.yaml", "config/histograms.yaml"])

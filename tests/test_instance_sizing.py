@@ -10,11 +10,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-import yaml
 from test_studies import synthetic_pours
 
 from analysis import instance_sizing
-from tapcolumn import stored
+from tapcolumn import config as cfg
+from tapcolumn import protocol, stored
 from tapcolumn.claims import stored_claims
 from tapcolumn.studies import summarise
 
@@ -48,13 +48,18 @@ def test_instances_for_a_measured_se_scale_with_its_square(instances, se, target
     assert n == 1 or se * math.sqrt(instances / (n - 1)) > target
 
 
-def test_the_reproduction_config_asks_for_what_its_stored_ramps_spread_needs():
-    """Every scene's instances in config/reproduction.yaml are at least what the stored ramp's
-    largest point s.e. asks for (the claims' "the design" row, LIGGGHTS accurate), so running
-    the config to its end meets the target s.e. at the spread measured so far."""
-    config = yaml.safe_load((REPO / "config" / "reproduction.yaml").read_text())
-    counts = {(s["H"], s["mu"]): s["instances"] for s in config["scenes"]}
-    copy = REPO / "data" / "reproduction"
+@pytest.mark.parametrize("engine", ["liggghts", "box2d"])
+def test_the_reproduction_config_asks_for_what_its_stored_ramps_spread_needs(engine):
+    """Every scene's instances in config/reproduction.yaml for a run of the engine (its
+    `engine_instances`, else `instances`) are at least what the engine's stored ramp's largest
+    point s.e. asks for (the claims' "the design" row), so running the config to its end meets
+    the target s.e. at the spread measured so far, for LIGGGHTS and for the paper's method."""
+    study = cfg.load(REPO / "config" / "reproduction.yaml")
+    counts = {
+        s["name"]: protocol.instances({**study, "engine": engine}, s) for s in study["scenes"]
+    }
+    copy = REPO / "data" / ("reproduction" if engine == "liggghts" else "reproduction_box2d")
+    assert stored.read_origin(copy)["engine"] == engine
     claims = stored_claims(copy)
     rows = claims[claims.claim == "point_precision"].dropna(subset=["value"])
     assert len(rows) >= 7, rows
@@ -63,8 +68,7 @@ def test_the_reproduction_config_asks_for_what_its_stored_ramps_spread_needs():
         needed = instance_sizing.instances_for_se(
             int(stored_instances[row.scene]), row.value, row.reference
         )
-        (count,) = [n for (h, mu), n in counts.items() if h == row.H and math.isclose(mu, row.mu)]
-        assert count >= needed, (row.scene, count, needed)
+        assert counts[row.scene] >= needed, (row.scene, counts[row.scene], needed)
 
 
 def test_the_largest_spread_over_gamma_sets_a_scenes_instances():

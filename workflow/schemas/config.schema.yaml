@@ -413,6 +413,18 @@ $defs:
           instances add chains, fewer leave the others' segments on disk.
         type: integer
         minimum: 1
+      engine_instances:
+        description: >
+          The scene's instances for a run of one engine, overriding `instances` for it (e.g.
+          {box2d: 52}): the engines' spreads over pours differ, so the same target s.e. asks for
+          another count (config/reproduction.yaml). Like `instances`, not part of the scene's
+          share of the config.
+        type: object
+        propertyNames:
+          enum: [liggghts, lammps, box2d]
+        additionalProperties:
+          type: integer
+          minimum: 1
       gamma_jitter:
         description: Relative tap-to-tap jitter eps of the intensity, Gamma (1 + eps xi) with xi ~ N(0, 1); 0 disables it.
         type: number
