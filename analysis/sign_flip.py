@@ -37,7 +37,9 @@ class SignFlip:
     units: int
 
 
-def _z(sums: NDArray[np.float64], sumsq: NDArray[np.float64], counts: NDArray[np.float64]):
+def _z(
+    sums: NDArray[np.float64], sumsq: NDArray[np.float64], counts: NDArray[np.float64]
+) -> NDArray[np.float64]:
     """|z| of each mean over the units present at each column (rows: sign patterns)."""
     mean = sums / counts
     var = (sumsq - counts * mean**2) / (counts - 1)

@@ -91,6 +91,7 @@ def left_table(
                     "configured": wanted,
                     "stored": len(done & set(range(wanted))),
                     "needed": need,
+                    "core_hours_spent": hours.get(name, 0.0),
                     "core_hours_per_instance": per_instance,
                     "core_hours_left": per_instance * len(missing),
                     "commands": [
@@ -206,14 +207,14 @@ def study_markdown(table: pd.DataFrame) -> str:
 
 def budget_table(ramps: pd.DataFrame, studies: pd.DataFrame) -> pd.DataFrame:
     """Engine CPU spent on what is stored and left to run, per stored ramp copy (``ramps``:
-    left_table) and per (study, setting) (``studies``: study_left), in core-hours."""
+    left_table, its configured scenes) and per (study, setting) (``studies``: study_left), in
+    core-hours."""
     rows = []
     for copy, group in ramps.groupby("copy", sort=False):
-        spent = float(stored.contents(Path(str(copy))).core_hours.sum())
         rows.append(
             {
                 "part": f"ramps, `{copy}` ({group.engine.iloc[0]})",
-                "spent": spent,
+                "spent": float(group.core_hours_spent.sum()),
                 "left": float(group.core_hours_left.sum()),
                 "uncosted": int(group.core_hours_left.isna().sum()),
             }

@@ -902,8 +902,9 @@ def test_a_cache_started_from_the_stored_runs_reruns_no_stored_pour(smoke_study)
         f.unlink()
         (smoke_study / STUDY / "cells" / f.parent.name / f"{f.stem}.parquet").unlink()
         cell_spec = spec.read_cell(smoke_study / STUDY / "specs" / f.parent.name / f"{f.stem}.json")
-        assert cache.seed(f, cell_spec, runs) == (2, 0)
-        assert cache.seed(f, cell_spec, runs) == (0, 0)  # a cache it has is kept
+        assert cache.seed(f, cell_spec, cache.read_stored_runs(runs)) == (2, 0)
+        # a cache it has is kept
+        assert cache.seed(f, cell_spec, cache.read_stored_runs(runs)) == (0, 0)
     snakemake(smoke_study)
     for f, old in zip(files, before, strict=True):
         log = (smoke_study / STUDY / "logs" / f.parent.name / f.name).with_suffix(".log")
@@ -924,7 +925,7 @@ def test_a_seeded_cache_keeps_only_the_cells_own_physics_and_reads_back_exactly(
     runs = tmp_path / "runs.csv"
     stored.to_csv(runs, index=False)
     path = tmp_path / "cache" / "cell.csv"
-    assert cache.seed(path, c, runs) == (mine.sum() - 1, 1)
+    assert cache.seed(path, c, cache.read_stored_runs(runs)) == (mine.sum() - 1, 1)
     back = cache.read_rows(path, c)
     expect = pd.read_csv(runs)
     expect = expect[(expect.setting == c.setting) & (expect.cell == c.cell)].iloc[1:]
@@ -932,7 +933,7 @@ def test_a_seeded_cache_keeps_only_the_cells_own_physics_and_reads_back_exactly(
         assert back[col].tolist() == expect[col].tolist(), col
     assert back.V_rigid_taps.tolist() == expect.V_rigid_taps.tolist()
     with pytest.raises(StudyError, match="nope.csv: not a readable runs table"):
-        cache.seed(tmp_path / "other.csv", c, tmp_path / "nope.csv")
+        cache.read_stored_runs(tmp_path / "nope.csv")
 
 
 def tiny_studies() -> dict:

@@ -90,10 +90,11 @@ def _seed_cache(args: argparse.Namespace) -> int:
     if not args.runs.is_file():
         print(f"{args.runs}: nothing stored yet; every pour runs", file=sys.stderr)
         return 0
+    runs = cache.read_stored_runs(args.runs)
     written = other = 0
     for c in study.cells:
         path = args.root / spec.study_dir(study.name) / "cache" / c.setting / f"{c.cell}.csv"
-        rows, skipped = cache.seed(path, c, args.runs)
+        rows, skipped = cache.seed(path, c, runs)
         written, other = written + rows, other + skipped
     note = f" ({other} of other physics left out)" if other else ""
     print(f"{written} stored pours seeded into {spec.study_dir(study.name)}/cache{note}")

@@ -179,27 +179,28 @@ def append_row(path: Path, row: Mapping[str, Any]) -> None:
         os.fsync(fh.fileno())
 
 
-def seed(path: Path, spec: CellSpec, stored: Path) -> tuple[int, int]:
-    """Start the cache of spec's (setting, cell) at `path` from a stored runs table (data/
-    studies/), so a study run on a fresh clone runs only the pours the stored table lacks: the
-    cell's rows made with its physics (fingerprint), in seed order, every value as stored
-    (pandas 3 reads a float's shortest repr back exactly). A cell that has a cache keeps it (its
-    pours are the stored ones or more). Returns the rows written and the cell's stored rows
-    left out for another fingerprint."""
-    if path.is_file() and path.stat().st_size > 0:
-        return 0, 0
+def read_stored_runs(path: Path) -> pd.DataFrame:
+    """A stored runs table (data/studies/) as `seed` takes it; StudyError naming the file when
+    it cannot be read or lacks the cache's keys."""
     try:
-        runs = pd.read_csv(
-            stored,
-            dtype={c: str for c in TEXT},
-            keep_default_na=False,
-            na_values=[""],
-        )
+        runs = read_table(path)
     except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
-        raise StudyError(f"{stored}: not a readable runs table ({type(exc).__name__})") from None
+        raise StudyError(f"{path}: not a readable runs table ({type(exc).__name__})") from None
     missing = sorted(set(KEYS) - set(runs.columns))
     if missing:
-        raise StudyError(f"{stored}: not a runs table (no column {', '.join(missing)})")
+        raise StudyError(f"{path}: not a runs table (no column {', '.join(missing)})")
+    return runs
+
+
+def seed(path: Path, spec: CellSpec, runs: pd.DataFrame) -> tuple[int, int]:
+    """Start the cache of spec's (setting, cell) at `path` from a stored runs table
+    (read_stored_runs), so a study run on a fresh clone runs only the pours the stored table
+    lacks: the cell's rows made with its physics (fingerprint), in seed order, every value as
+    stored (pandas 3 reads a float's shortest repr back exactly). A cell that has a cache keeps
+    it (its pours are the stored ones or more). Returns the rows written and the cell's stored
+    rows left out for another fingerprint."""
+    if path.is_file() and path.stat().st_size > 0:
+        return 0, 0
     mine = runs[(runs.setting == spec.setting) & (runs.cell == spec.cell)]
     own = mine[mine.fingerprint == spec.fingerprint()].sort_values("seed", kind="stable")
     if own.empty:
